@@ -1,0 +1,45 @@
+import numpy as np
+import pytest
+
+from ocp.errors import MotionError
+from ocp.motion.bspline import BSplineBasis, fit_trajectory
+
+
+def test_basis_partition_of_unity_and_clamping():
+    b = BSplineBasis(5)
+    s = np.linspace(0, 1, 37)
+    M = b.matrix(s)
+    assert M.shape == (37, 8)
+    assert np.allclose(M.sum(axis=1), 1.0)
+    assert np.allclose(M[0], np.eye(8)[0]) and np.allclose(M[-1], np.eye(8)[-1])
+    assert np.allclose(b.matrix(s, 1).sum(axis=1), 0.0, atol=1e-12)
+
+
+def test_gauss_points_integrate_cubics_exactly():
+    b = BSplineBasis(4)
+    s, w = b.collocation(2)
+    assert len(s) == 8 and np.all(np.diff(s) > 0)
+    assert w.sum() == pytest.approx(1.0)
+    assert np.dot(w, s**3) == pytest.approx(0.25)
+
+
+def test_fit_recovers_derivatives_of_a_smooth_motion():
+    t = np.linspace(0.2, 1.4, 121)
+    y = np.column_stack([np.sin(3 * t), 0.1 * t**2])
+    tr = fit_trajectory(t, y, ["a", "b"], rotational=[True, False])
+    tt = np.linspace(0.3, 1.3, 11)
+    assert np.max(np.abs(tr.q(tt)[:, 0] - np.sin(3 * tt))) < np.radians(0.25)
+    assert np.max(np.abs(tr.qd(tt)[:, 0] - 3 * np.cos(3 * tt))) < 0.05  # 1.7 % of the peak speed
+    assert np.max(np.abs(tr.qdd(tt)[:, 1] - 0.2)) < 1e-6
+    assert tr.basis.n_spans < 30  # chosen from content, not one per frame
+
+
+def test_fit_unwraps_angles_and_rejects_nan():
+    t = np.linspace(0, 1, 50)
+    ang = np.angle(np.exp(1j * (4 * t)))  # wraps at pi
+    tr = fit_trajectory(t, ang[:, None], ["r"], n_spans=10)
+    assert np.max(np.abs(np.diff(tr.q(t)[:, 0]))) < 0.2
+    bad = np.sin(t)[:, None].copy()
+    bad[20] = np.nan
+    with pytest.raises(MotionError, match="t = 0.40"):
+        fit_trajectory(t, bad, ["x"])

@@ -169,6 +169,7 @@ class WrapObject:
     radius: float = 0.0
     length: float = 0.0
     dimensions: Vec3 = (0.0, 0.0, 0.0)
+    active: bool = True             # OpenSim <active>; an inactive object is never wrapped over
 
 
 @dataclass(frozen=True)

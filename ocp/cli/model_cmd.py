@@ -1,0 +1,61 @@
+"""``ocp model``: import OpenSim models and describe models."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from ..errors import OcpError
+
+
+def register(subparsers) -> None:
+    model = subparsers.add_parser("model", help="import or describe a body model",
+                                  description=__doc__.splitlines()[0])
+    sub = model.add_subparsers(dest="model_command", metavar="ACTION", parser_class=type(model))
+    sub.required = True
+
+    imp = sub.add_parser("import", help="convert an OpenSim .osim model to ocp's native format")
+    imp.add_argument("source", metavar="SRC.osim", help="OpenSim 4.x model file")
+    imp.add_argument("-o", "--out", required=True, metavar="OUT.json", help="native model to write")
+    imp.add_argument("--function-based-paths", metavar="XML",
+                     help="OpenSim FunctionBasedPath set replacing muscles' geometric paths")
+    imp.add_argument("--overwrite", action="store_true", help="replace OUT if it exists")
+    imp.set_defaults(func=_import)
+
+    info = sub.add_parser("info", help="summarise a model")
+    info.add_argument("model", metavar="MODEL", help="'default', a native .json or an .osim file")
+    info.add_argument("--function-based-paths", metavar="XML",
+                      help="with an .osim: FunctionBasedPath set to apply")
+    info.add_argument("--json", action="store_true", help="print the record as JSON")
+    info.add_argument("--verbose", action="store_true",
+                      help="also list what the importer deliberately ignored")
+    info.set_defaults(func=_info)
+
+
+def _import(args) -> int:
+    from ..model.native import save_model
+    from ..model.osim import import_osim
+
+    out = Path(args.out)
+    if Path(args.source).suffix.lower() != ".osim":
+        raise OcpError("expected an OpenSim model (.osim)", source=args.source)
+    if out.suffix.lower() != ".json":
+        raise OcpError("the native model file must end in .json", source=out)
+    if out.exists() and not args.overwrite:
+        raise OcpError("exists; pass --overwrite to replace it", source=out)
+    model = import_osim(args.source, function_based_paths=args.function_based_paths)
+    save_model(model, out)
+    print(f"{out}: {model.name}: {len(model.bodies)} bodies, {len(model.coordinates)} "
+          f"coordinates, {len(model.muscles)} muscles, {len(model.actuators)} actuators, "
+          f"{len(model.markers)} markers, {len(model.contact_points)} contact points, "
+          f"{model.total_mass:.3f} kg ({len(model.ignored)} ignored element groups)")
+    return 0
+
+
+def _info(args) -> int:
+    from ..model.store import load_model
+    from ..model.summary import format_info, model_info
+
+    model = load_model(args.model, function_based_paths=args.function_based_paths)
+    info = model_info(model, verbose=args.verbose)
+    print(json.dumps(info, indent=2, ensure_ascii=False) if args.json else format_info(info))
+    return 0

@@ -1,0 +1,196 @@
+"""Frozen option trees built from YAML, validated once, written back verbatim.
+
+:func:`from_dict` turns nested mappings into nested frozen dataclasses,
+checking every key and type against the dataclass annotations.  A mistake is
+reported as one line naming the file, the dotted key path and the line, and
+what was expected — e.g. ``run.yaml: solver.hessian (line 7): expected one of
+'exact', 'limited-memory', got 'exakt'``.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import types
+import typing
+from pathlib import Path
+from typing import Any, Literal, Mapping, get_args, get_origin, get_type_hints
+
+import yaml
+
+from .errors import ScenarioError
+
+
+class _LineLoader(yaml.SafeLoader):
+    """SafeLoader that remembers the line of every mapping key."""
+
+
+def _construct_mapping(loader, node, deep=False):
+    mapping = {}
+    lines = {}
+    for key_node, value_node in node.value:
+        key = loader.construct_object(key_node, deep=deep)
+        if key in mapping:
+            raise ScenarioError(f"duplicate key '{key}'", where=f"line {key_node.start_mark.line + 1}")
+        mapping[key] = loader.construct_object(value_node, deep=deep)
+        lines[key] = key_node.start_mark.line + 1
+    return _Located(mapping, lines)
+
+
+class _Located(dict):
+    """A dict that knows the source line of each key."""
+
+    def __init__(self, data, lines):
+        super().__init__(data)
+        self.lines = lines
+
+
+_LineLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+
+
+def load_yaml(path: str | Path) -> Any:
+    path = Path(path)
+    if not path.is_file():
+        raise ScenarioError("file not found", source=path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(f"cannot read: {exc}", source=path) from None
+    try:
+        data = yaml.load(text, Loader=_LineLoader)
+    except ScenarioError as exc:
+        raise ScenarioError(exc.what, source=path, where=exc.where) from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else None
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise ScenarioError(f"malformed YAML: {problem}", source=path, where=where) from None
+    return {} if data is None else data
+
+
+def _describe(tp) -> str:
+    origin = get_origin(tp)
+    if origin is Literal:
+        return "one of " + ", ".join(repr(a) for a in get_args(tp))
+    if origin in (tuple, list):
+        return "a list"
+    if origin in (types.UnionType, typing.Union):
+        return " or ".join(_describe(a) for a in get_args(tp))
+    if dataclasses.is_dataclass(tp):
+        return "a mapping"
+    return getattr(tp, "__name__", str(tp))
+
+
+def _convert(value, tp, path: str, lines: Mapping, source):
+    def fail(msg):
+        line = lines.get(path)
+        where = f"{path} (line {line})" if line else path
+        raise ScenarioError(msg, source=source, where=where or None)
+
+    origin = get_origin(tp)
+    if tp is Any:
+        return value
+    if origin in (types.UnionType, typing.Union):
+        args = get_args(tp)
+        if value is None and type(None) in args:
+            return None
+        errors = []
+        for arg in args:
+            if arg is type(None):
+                continue
+            try:
+                return _convert(value, arg, path, lines, source)
+            except ScenarioError as exc:
+                errors.append(exc)
+        fail(f"expected {_describe(tp)}, got {value!r}")
+    if origin is Literal:
+        if value not in get_args(tp):
+            fail(f"expected {_describe(tp)}, got {value!r}")
+        return value
+    if dataclasses.is_dataclass(tp):
+        if not isinstance(value, Mapping):
+            fail(f"expected a mapping of {tp.__name__} settings, got {type(value).__name__}")
+        return from_dict(tp, value, source=source, prefix=path, lines=lines)
+    if origin is tuple:
+        args = get_args(tp)
+        if not isinstance(value, (list, tuple)):
+            fail(f"expected a list, got {value!r}")
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(_convert(v, args[0], f"{path}[{i}]", lines, source) for i, v in enumerate(value))
+        if len(value) != len(args):
+            fail(f"expected a list of {len(args)} items, got {len(value)}")
+        return tuple(_convert(v, a, f"{path}[{i}]", lines, source) for i, (v, a) in enumerate(zip(value, args)))
+    if origin is dict or tp is dict:
+        if not isinstance(value, Mapping):
+            fail(f"expected a mapping, got {value!r}")
+        kt, vt = get_args(tp) or (str, Any)
+        return {_convert(k, kt, f"{path}.{k}", lines, source): _convert(v, vt, f"{path}.{k}", lines, source)
+                for k, v in value.items()}
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            if isinstance(value, str) and value.strip().lower() in ("inf", "+inf", "-inf", ".inf", "-.inf"):
+                return float(value.strip().replace(".inf", "inf"))
+            fail(f"expected a number, got {value!r}")
+        if math.isnan(value):
+            fail("expected a number, got NaN")
+        return float(value)
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            fail(f"expected an integer, got {value!r}")
+        return value
+    if tp is bool:
+        if not isinstance(value, bool):
+            fail(f"expected true or false, got {value!r}")
+        return value
+    if tp is str:
+        if not isinstance(value, str):
+            fail(f"expected text, got {value!r}")
+        return value
+    return value
+
+
+def from_dict(cls, data: Mapping, *, source=None, prefix: str = "", lines: Mapping | None = None):
+    """Build dataclass ``cls`` from ``data``; unknown keys, wrong types and
+    missing required keys are one-line :class:`ScenarioError` s."""
+    all_lines = dict(lines or {})
+    if isinstance(data, _Located):
+        for k, ln in data.lines.items():
+            all_lines[f"{prefix}.{k}" if prefix else str(k)] = ln
+    hints = get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
+    kwargs = {}
+    for key, value in data.items():
+        path = f"{prefix}.{key}" if prefix else str(key)
+        name = str(key).replace("-", "_")
+        if name not in fields:
+            line = all_lines.get(path)
+            where = f"{path} (line {line})" if line else path
+            known = ", ".join(sorted(fields))
+            raise ScenarioError(f"unknown key; expected one of: {known}", source=source, where=where)
+        kwargs[name] = _convert(value, hints[name], path, all_lines, source)
+    missing = [n for n, f in fields.items() if n not in kwargs
+               and f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING]
+    if missing:
+        raise ScenarioError(f"missing required key(s): {', '.join(missing)}", source=source,
+                            where=prefix or None)
+    try:
+        obj = cls(**kwargs)
+    except (ValueError, TypeError) as exc:
+        raise ScenarioError(str(exc), source=source, where=prefix or None) from None
+    return obj
+
+
+def to_dict(obj) -> Any:
+    """Plain data (for YAML/JSON) from a dataclass tree."""
+    if dataclasses.is_dataclass(obj):
+        return {f.name: to_dict(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+    if isinstance(obj, (tuple, list)):
+        return [to_dict(v) for v in obj]
+    if isinstance(obj, dict):
+        return {k: to_dict(v) for k, v in obj.items()}
+    if isinstance(obj, float) and math.isinf(obj):
+        return "inf" if obj > 0 else "-inf"
+    return obj
+
+
+def dump_yaml(obj) -> str:
+    return yaml.safe_dump(to_dict(obj), sort_keys=False, default_flow_style=None)

@@ -1,0 +1,196 @@
+"""The paper's own method, kept for comparison (``solver.method: bfgs``).
+
+Komura & Shinagawa minimise J(θ) = ∫ ‖τ_ext‖² + ‖s‖² dt over the B-spline
+coefficients and the duration with BFGS, where at each sample a small QP
+finds the least supplementary torque the muscles leave over.  Here, at each
+collocation point, one bounded least-squares problem covers both terms:
+
+    min_z ‖(r0(θ) − M(θ) z) / σ‖²,   z = (activations ∈ [0,1], actuator
+    controls within their limits, ground reactions as non-negative
+    combinations of the friction-pyramid edges)
+
+whose residual on the root coordinates is s and elsewhere τ_ext, exactly as
+in the NLP — the same J on the same data.  Because the constraints on z do
+not depend on θ, the envelope theorem gives dJ/dθ = ∂J/∂θ at the optimal z
+(no finite differences unless asked).  The duration is optimised through
+log T (BFGS is unconstrained); contact points in contact are kept on their
+footprints by a quadratic penalty (weight ``FOOTPRINT_WEIGHT``); joint ranges
+are not enforced, as in the paper.
+"""
+from __future__ import annotations
+
+import time
+
+import casadi as ca
+import numpy as np
+from scipy.optimize import lsq_linear, minimize
+
+from .solution import Solution
+from .transcription import BSplineCollocation
+
+FOOTPRINT_WEIGHT = 1.0e4  # per m² of footprint error, relative to the scaled J
+
+
+class _TimeUp(Exception):
+    pass
+
+
+class BfgsSolver:
+    def __init__(self, tr: BSplineCollocation):
+        self.tr = tr
+        L = tr.layout
+        self.nz_a, self.nz_u = L.nm, L.na
+        mu = tr.problem.options.contact.friction
+        # Pyramid edges: lam = E @ beta with beta >= 0.
+        edges = np.array([[mu, 1, 0], [-mu, 1, 0], [0, 1, mu], [0, 1, -mu]]).T  # 3 x 4
+        self.edges = edges
+        self._build()
+
+    def _build(self):
+        tr = self.tr
+        L = tr.layout
+        ph = tr.physics.function
+        sk = tr.sk
+        q, qd, qdd = (ca.SX.sym(n, L.nq) for n in ("q", "qd", "qdd"))
+        z_a = ca.SX.sym("a", L.nm)
+        z_u = ca.SX.sym("u", L.na)
+        beta = ca.SX.sym("beta", 4 * L.nc)
+        lam = ca.vertcat(*[ca.mtimes(ca.DM(self.edges), beta[4 * k:4 * k + 4]) for k in range(L.nc)]) \
+            if L.nc else ca.SX.zeros(0, 1)
+        scale = ca.SX.sym("scale", L.nm)
+        ext = ca.SX.sym("ext", 9 * tr.physics.ne)
+        sigma = ca.DM(tr.tau_scale)
+        res, _, cpos = ph(q, qd, qdd, z_a, z_u, ca.DM.zeros(L.nq), lam * tr.weight, ext, scale)
+        rho = res / sigma
+        z = ca.vertcat(z_a, z_u, beta)
+        r0 = ca.substitute(rho, z, ca.DM.zeros(z.numel()))
+        M = -ca.jacobian(rho, z)
+        self.nz = z.numel()
+        self.qp_data = ca.Function("qp_data", [q, qd, qdd, scale, ext], [r0, M, cpos]).map(tr.N)
+        # J(θ, z*) and its gradient in θ.
+        C = ca.MX.sym("C", L.n_coef, L.nq)
+        logT = ca.MX.sym("logT")
+        Z = ca.MX.sym("Z", self.nz, tr.N)
+        P_scale = ca.MX.sym("scale", L.nm)
+        P_ext = ca.MX.sym("ext", 9 * tr.physics.ne, tr.N)
+        T = tr.T_capture * ca.exp(logT)
+        B0, B1, B2 = (ca.DM(tr.basis.matrix(tr.s, d)) for d in (0, 1, 2))
+        Q = ca.mtimes(C.T, B0.T)
+        Qd = ca.mtimes(C.T, B1.T) / T
+        Qdd = ca.mtimes(C.T, B2.T) / T**2
+        rho_fn = ca.Function("rho", [q, qd, qdd, z, scale, ext], [rho, cpos]).map(tr.N)
+        R, CP = rho_fn(Q, Qd, Qdd, Z, ca.repmat(P_scale, 1, tr.N), P_ext)
+        w = ca.DM(tr.w).T
+        J = ca.exp(logT) * ca.mtimes(w, ca.sum1(R ** 2).T)
+        pen = 0
+        self.fp_idx, self.fp_target = [], []
+        for j in range(tr.N):
+            for k in np.flatnonzero(tr.active[j]):
+                for ax in range(3):
+                    self.fp_idx.append(j * 3 * L.nc + 3 * k + ax)
+                    self.fp_target.append(tr.footprint[j, k, ax])
+        if self.fp_idx:
+            d = ca.vec(CP)[self.fp_idx] - ca.DM(self.fp_target)
+            pen = FOOTPRINT_WEIGHT * ca.sumsqr(d) / tr.N
+        theta = ca.vertcat(ca.vec(C), logT)
+        total = J + pen
+        self.objective = ca.Function("J", [theta, Z, P_scale, P_ext], [total, ca.gradient(total, theta), J, pen])
+        self.kinematics = ca.Function("kin", [theta], [Q, Qd, Qdd])
+
+    def _inner(self, theta, scale, ext):
+        """Per-point bounded least squares; returns Z* (nz × N)."""
+        tr = self.tr
+        Q, Qd, Qdd = self.kinematics(theta)
+        r0, M, _ = self.qp_data(Q, Qd, Qdd, np.repeat(scale[:, None], tr.N, 1), ext)
+        r0 = np.asarray(r0)
+        M = np.asarray(M)
+        nq = tr.layout.nq
+        lo = np.concatenate([np.zeros(self.nz_a),
+                             [a.min_control for a in tr.model.actuators],
+                             np.zeros(self.nz - self.nz_a - self.nz_u)])
+        hi = np.concatenate([np.ones(self.nz_a),
+                             [a.max_control for a in tr.model.actuators],
+                             np.full(self.nz - self.nz_a - self.nz_u, np.inf)])
+        Z = np.zeros((self.nz, tr.N))
+        first = self.nz_a + self.nz_u
+        for j in range(tr.N):
+            Mj = M[:, j * self.nz:(j + 1) * self.nz]
+            # Ground reaction only at contact points on the ground.
+            cols = np.concatenate([np.arange(first)] + [first + 4 * k + np.arange(4)
+                                                       for k in np.flatnonzero(tr.active[j])])
+            cols = cols.astype(int)
+            if cols.size:
+                Z[cols, j] = lsq_linear(Mj[:, cols], r0[:, j], bounds=(lo[cols], hi[cols]),
+                                        method="bvls").x
+        return Z
+
+    def solve(self, *, scale=None, ext=None, theta0=None, time_cap_s: float | None = None,
+              gradient: str | None = None) -> Solution:
+        tr = self.tr
+        opts = tr.problem.options.solver
+        cap = opts.time_cap_s if time_cap_s is None else time_cap_s
+        grad_mode = gradient or opts.bfgs_gradient
+        sc = np.array([m.max_force_scale for m in tr.model.muscles]) if scale is None else np.asarray(scale, float)
+        ex = np.zeros((9 * tr.physics.ne, tr.N)) if ext is None else ext
+        th0 = np.concatenate([tr.capture_coefficients.ravel(order="F"), [0.0]]) if theta0 is None else theta0
+        t_start = time.perf_counter()
+        best = {"f": np.inf, "theta": th0.copy(), "evals": 0, "history": []}
+
+        def fun(theta):
+            if time.perf_counter() - t_start > cap:
+                raise _TimeUp()
+            Z = self._inner(theta, sc, ex)
+            f, g, J, pen = self.objective(theta, Z, sc, ex)
+            f = float(f)
+            best["evals"] += 1
+            if f < best["f"]:
+                best.update(f=f, theta=theta.copy(), Z=Z, J=float(J), pen=float(pen))
+            best["history"].append((time.perf_counter() - t_start, float(J)))
+            return f, np.asarray(g).ravel()
+
+        def fun_fd(theta):
+            f, _ = fun(theta)
+            return f
+
+        status, nit = "unknown", 0
+        try:
+            if grad_mode == "envelope":
+                res = minimize(fun, th0, jac=True, method="BFGS",
+                               options={"maxiter": opts.max_iterations, "gtol": opts.tolerance})
+            else:
+                res = minimize(fun_fd, th0, jac=None, method="BFGS",
+                               options={"maxiter": opts.max_iterations, "gtol": opts.tolerance})
+            status = "Solve_Succeeded" if res.success else f"BFGS: {res.message}"
+            nit = int(res.nit)
+            converged = bool(res.success)
+        except _TimeUp:
+            status, converged = "Maximum_WallTime_Exceeded", False
+        wall = time.perf_counter() - t_start
+        theta = best["theta"]
+        Z = best.get("Z", self._inner(theta, sc, ex))
+        p = tr.parameters(sc, ext)
+        x = self._to_nlp_x(theta, Z, p)
+        from .ipopt import build_solution
+        stats = {"solve_wall_s": wall, "function_evaluations": best["evals"],
+                 "footprint_penalty": best.get("pen", float("nan")), "J_history": best["history"],
+                 "gradient": grad_mode}
+        return build_solution(tr, x, p, solver="bfgs", status=status,
+                              converged=converged, iterations=nit, stats=stats, mode="convert")
+
+    def _to_nlp_x(self, theta, Z, p) -> np.ndarray:
+        """Express (θ, z*) as an NLP point so both methods report alike."""
+        tr = self.tr
+        L = tr.layout
+        C = theta[:-1].reshape((L.n_coef, L.nq), order="F")
+        Tf = float(np.exp(theta[-1]))
+        a = Z[:self.nz_a]
+        u = Z[self.nz_a:self.nz_a + self.nz_u]
+        beta = Z[self.nz_a + self.nz_u:]
+        lam = np.zeros((3 * L.nc, tr.N))
+        for k in range(L.nc):
+            lam[3 * k:3 * k + 3] = self.edges @ beta[4 * k:4 * k + 4]
+        x = L.join({"C": C, "T": Tf, "a": a, "u": u, "lam": lam})
+        # τ_ext is what the residual leaves: evaluate it through the NLP terms.
+        res = np.asarray(tr.nlp["terms"](x, p)[5])
+        e = res / tr.tau_scale[:, None]
+        return L.join({"C": C, "T": Tf, "a": a, "u": u, "e": e, "lam": lam})

@@ -1,0 +1,145 @@
+"""Solve a B-spline collocation NLP with IPOPT (exact or limited-memory Hessian).
+
+A :class:`IpoptSolver` is built once per transcription (building and, with
+``jit``, compiling the derivative functions is the expensive part) and can
+then be called many times with new parameters (muscle scales for a fatigue
+series) and warm starts.  A solve that does not converge keeps its last
+iterate, marked ``converged = False`` with IPOPT's status; nothing pretends
+to be converged.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from .options import SolverOptions
+from .solution import Solution
+from .transcription import BSplineCollocation
+
+_SUCCESS = {"Solve_Succeeded", "Solved_To_Acceptable_Level"}
+
+
+@dataclass
+class WarmStart:
+    x: np.ndarray
+    lam_x: np.ndarray | None = None
+    lam_g: np.ndarray | None = None
+
+
+class IpoptSolver:
+    def __init__(self, tr: BSplineCollocation, options: SolverOptions | None = None):
+        self.tr = tr
+        self.options = options or tr.problem.options.solver
+        t0 = time.perf_counter()
+        nlp = tr.nlp
+        o = self.options
+        ipopt = {
+            "hessian_approximation": "exact" if o.hessian == "exact" else "limited-memory",
+            "max_iter": int(o.max_iterations),
+            "tol": float(o.tolerance),
+            "acceptable_tol": max(10 * float(o.tolerance), 1e-4),
+            "print_level": int(o.print_level),
+            "linear_solver": o.linear_solver,
+            "max_wall_time": float(o.time_cap_s),
+            "mu_strategy": "adaptive",
+            "nlp_scaling_method": "gradient-based",
+            "fixed_variable_treatment": "make_parameter",
+            "sb": "yes",
+        }
+        opts = {"ipopt": ipopt, "print_time": False, "error_on_fail": False}
+        if o.jit:
+            opts.update({"jit": True, "compiler": "shell",
+                         "jit_options": {"flags": ["-O1"], "verbose": False}})
+        self.solver = ca.nlpsol("conversion", "ipopt",
+                                {"x": nlp["x"], "p": nlp["p"], "f": nlp["f"], "g": nlp["g"]}, opts)
+        self.build_s = time.perf_counter() - t0
+
+    def solve(self, *, fix_motion: bool = False, scale=None, ext=None,
+              warm: WarmStart | None = None, mode: str | None = None) -> Solution:
+        tr = self.tr
+        lbx, ubx = tr.bounds(fix_motion=fix_motion)
+        x0 = tr.initial_guess() if warm is None else np.asarray(warm.x, float)
+        x0 = np.clip(x0, lbx, ubx)
+        p = tr.parameters(scale, ext)
+        args = dict(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=tr.nlp["lbg"], ubg=tr.nlp["ubg"])
+        if warm is not None and warm.lam_x is not None:
+            args["lam_x0"] = warm.lam_x
+            args["lam_g0"] = warm.lam_g
+        t0 = time.perf_counter()
+        out = self.solver(**args)
+        wall = time.perf_counter() - t0
+        st = self.solver.stats()
+        status = str(st.get("return_status", "unknown"))
+        stats = {
+            "solve_wall_s": wall,
+            "build_s": self.build_s,
+            "iterations": int(st.get("iter_count", 0)),
+            "hessian": self.options.hessian,
+            "n_variables": int(tr.layout.n),
+            "n_constraints": int(tr.nlp["g"].numel()),
+        }
+        for key in ("t_wall_total", "t_wall_nlp_f", "t_wall_nlp_g", "t_wall_nlp_grad_f",
+                    "t_wall_nlp_jac_g", "t_wall_nlp_hess_l", "t_wall_callback_fun"):
+            if key in st:
+                stats[key] = float(st[key])
+        evals = sum(v for k, v in stats.items() if k.startswith("t_wall_nlp"))
+        stats["function_evaluation_s"] = evals
+        stats["solver_internal_s"] = max(stats.get("t_wall_total", wall) - evals, 0.0)
+        x = np.asarray(out["x"]).ravel()
+        sol = build_solution(tr, x, p, solver="ipopt", status=status,
+                             converged=status in _SUCCESS, iterations=stats["iterations"],
+                             stats=stats, mode=mode or ("inverse" if fix_motion else "convert"))
+        sol.warm = WarmStart(x, np.asarray(out["lam_x"]).ravel(), np.asarray(out["lam_g"]).ravel())
+        return sol
+
+
+def build_solution(tr: BSplineCollocation, x: np.ndarray, p: np.ndarray, **meta) -> Solution:
+    """Evaluate every per-sample quantity of the NLP at ``x``."""
+    from ..physics.balance import zmp_on_ground
+
+    terms = tr.nlp["terms"](x, p)
+    names = ["J_res", "J_track", "J_effort", "J_actuator", "T", "residual", "f", "contact", "q", "qd", "qdd"]
+    v = {n: np.asarray(t) for n, t in zip(names, terms)}
+    parts = tr.layout.split(x)
+    N, nc = tr.N, tr.layout.nc
+    T = float(v["T"].squeeze())
+    tau_ext = (parts["e"] * tr.tau_scale[:, None]).T
+    lam = (parts["lam"] * tr.weight).T.reshape(N, nc, 3)
+    cpos = v["contact"].T.reshape(N, nc, 3) if nc else np.zeros((N, 0, 3))
+    # Net ground wrench the motion needs = contact forces + the root residual s.
+    gF, gM, zmp, cop = _ground(tr, v["q"], v["qd"], v["qdd"], p)
+    for j in range(N):
+        fy = lam[j, :, 1].sum() if nc else 0.0
+        cop[j] = (lam[j, :, 1] @ cpos[j] / fy) if fy > 1e-6 else np.nan
+    J_res_si = T * float(np.sum(tr.w * np.sum(tau_ext ** 2, axis=1)))
+    objective = {"J": J_res_si, "J_scaled": float(v["J_res"].squeeze()), "tracking": float(v["J_track"].squeeze()),
+                 "effort": float(v["J_effort"].squeeze()), "actuator": float(v["J_actuator"].squeeze())}
+    sk = tr.sk
+    return Solution(
+        coordinates=sk.coordinates, rotational=tuple(bool(r) for r in tr.rotational),
+        root=tuple(bool(r) for r in tr.root), muscles=tr.model.muscle_names,
+        actuators=tuple(a.name for a in tr.model.actuators), contact_points=tr.contact_points,
+        n_spans=tr.basis.n_spans, t0=tr.problem.capture.t0, duration=T,
+        duration_capture=tr.T_capture, t=tr.problem.capture.t0 + tr.s * T, s=tr.s.copy(),
+        weights=tr.w.copy(), q=v["q"].T, qd=v["qd"].T, qdd=v["qdd"].T, q_capture=tr.q_capture.T.copy(),
+        coefficients=parts["C"], activations=parts["a"].T, forces=v["f"].T, controls=parts["u"].T,
+        tau_ext=tau_ext, contact_forces=lam, contact_positions=cpos,
+        contact_active=tr.active.copy(), zmp=zmp, cop=cop, ground_force=gF, ground_moment=gM,
+        objective=objective, **meta)
+
+
+def _ground(tr: BSplineCollocation, Q, Qd, Qdd, p):
+    """Ground wrench the motion needs (ID with no contacts), its ZMP."""
+    from ..physics.balance import ground_wrench_function
+    fn = getattr(tr, "_ground_fn", None)
+    if fn is None:
+        fn = ground_wrench_function(tr.sk, tr.problem.springs, tr.problem.gravity_vector).map(tr.N)
+        tr._ground_fn = fn
+    F, M, Z = fn(Q, Qd, Qdd)
+    F, M, Z = (np.asarray(a).T for a in (F, M, Z))
+    Z = Z.copy()
+    Z[np.abs(F[:, 1]) < 1e-6] = np.nan
+    return F, M, Z, np.full((tr.N, 3), np.nan)

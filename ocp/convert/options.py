@@ -1,0 +1,97 @@
+"""Every setting of a conversion, as one frozen tree (see docs/conversion.md).
+
+Options come from YAML through :func:`ocp.config.from_dict`, so an unknown
+key or a wrong type is a one-line error naming the key; the resolved tree is
+written next to every result.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+
+@dataclass(frozen=True)
+class Weights:
+    """Objective weights, applied to scaled, dimensionless terms.
+
+    residual: ∫‖τ_ext‖² + ‖s‖² dt — the paper's J (eq. 9), τ scaled by body
+        weight × height; it must dominate so that the result is feasible.
+    tracking: ∫‖q − q_capture‖² ds, angles in rad, translations in m / 0.1 m.
+    effort: ∫ mean activation² ds — resolves muscle redundancy.
+    actuator: ∫ mean (coordinate actuator control)² ds.
+    """
+    residual: float = 1.0e4
+    tracking: float = 1.0
+    effort: float = 1.0e-3
+    actuator: float = 1.0e-3
+
+    def __post_init__(self):
+        for name in ("residual", "tracking", "effort", "actuator"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"weight '{name}' must be ≥ 0")
+
+
+@dataclass(frozen=True)
+class TranscriptionOptions:
+    """How the motion becomes finite-dimensional.
+
+    n_spans: B-spline spans of every coordinate (None: as many as the capture
+        fit needed). points_per_span: Gauss–Legendre collocation points per
+        span. duration_bounds: the duration T may vary within these factors
+        of the captured duration (equal factors fix T).
+    """
+    n_spans: int | None = None
+    points_per_span: int = 2
+    duration_bounds: tuple[float, float] = (0.8, 1.25)
+
+    def __post_init__(self):
+        if self.n_spans is not None and self.n_spans < 1:
+            raise ValueError("n_spans must be ≥ 1")
+        if not 1 <= self.points_per_span <= 6:
+            raise ValueError("points_per_span must be between 1 and 6")
+        lo, hi = self.duration_bounds
+        if not 0 < lo <= 1 <= hi:
+            raise ValueError("duration_bounds must satisfy 0 < low ≤ 1 ≤ high")
+
+
+@dataclass(frozen=True)
+class ContactOptions:
+    """Ground contact: μ of the friction pyramid, and whether footprints stay
+    where the capture put them ("fixed", the paper's constraint) or may move
+    as a whole but stay still while in contact ("free")."""
+    friction: float = 0.8
+    footprints: Literal["fixed", "free"] = "fixed"
+
+    def __post_init__(self):
+        if self.friction <= 0:
+            raise ValueError("friction must be > 0")
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    """method "ipopt" (one symbolic NLP) or "bfgs" (the paper's method).
+
+    hessian: "exact" (second derivatives of the SX graph) or "limited-memory".
+    jit: compile the NLP functions to C (pays for itself on big models).
+    time_cap_s: wall-time limit (BFGS baseline and IPOPT alike).
+    """
+    method: Literal["ipopt", "bfgs"] = "ipopt"
+    hessian: Literal["exact", "limited-memory"] = "exact"
+    max_iterations: int = 500
+    tolerance: float = 1e-6
+    jit: bool = False
+    time_cap_s: float = 600.0
+    print_level: int = 0
+    linear_solver: str = "mumps"
+    bfgs_gradient: Literal["envelope", "finite-difference"] = "envelope"
+
+
+@dataclass(frozen=True)
+class ConversionOptions:
+    """objective "tracking" (J dominant + tracking + effort) or "paper" (J
+    only, starting from the capture)."""
+    objective: Literal["tracking", "paper"] = "tracking"
+    weights: Weights = field(default_factory=Weights)
+    transcription: TranscriptionOptions = field(default_factory=TranscriptionOptions)
+    contact: ContactOptions = field(default_factory=ContactOptions)
+    solver: SolverOptions = field(default_factory=SolverOptions)

@@ -1,0 +1,95 @@
+"""What a conversion is asked to do, independent of how it is solved.
+
+A :class:`ConversionProblem` holds the (possibly changed) body model, the
+captured motion as B-splines over the model's independent coordinates, the
+foot contact phases with their footprints, extra loads (springs) and the
+gravity vector.  :meth:`ConversionProblem.checked` validates it once —
+names, ranges, NaNs, phase times — and every solver starts from a checked
+problem.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from typing import Sequence
+
+import numpy as np
+
+from ..errors import OcpError
+from ..model.types import GROUND, Model
+from ..motion.bspline import SplineTrajectory
+from ..physics.dynamics import Spring
+from .options import ConversionOptions
+
+
+@dataclass(frozen=True)
+class ContactPhase:
+    """Contact point ``point`` is on the ground for normalised time
+    ``start ≤ s ≤ end`` at ``footprint`` (ground coordinates, metres)."""
+    point: str
+    start: float
+    end: float
+    footprint: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class ConversionProblem:
+    model: Model
+    capture: SplineTrajectory
+    contacts: tuple[ContactPhase, ...] = ()
+    springs: tuple[Spring, ...] = ()
+    gravity: tuple[float, float, float] | None = None
+    options: ConversionOptions = field(default_factory=ConversionOptions)
+    name: str = "conversion"
+
+    @property
+    def gravity_vector(self) -> tuple[float, float, float]:
+        return tuple(self.model.gravity if self.gravity is None else self.gravity)
+
+    @property
+    def root_coordinates(self) -> tuple[str, ...]:
+        """Coordinates of the joint(s) attaching the body to ground: their
+        residual generalized force is the balance term s."""
+        names = set()
+        for j in self.model.joints:
+            if j.parent.body == GROUND:
+                names.update(j.coordinates)
+        return tuple(c for c in self.model.independent_coordinates if c in names)
+
+    def checked(self) -> "ConversionProblem":
+        src = self.name
+        coords = self.model.independent_coordinates
+        if tuple(self.capture.names) != tuple(coords):
+            missing = [c for c in coords if c not in self.capture.names]
+            extra = [c for c in self.capture.names if c not in coords]
+            raise OcpError("captured motion does not match the model's coordinates"
+                           + (f"; missing: {', '.join(missing)}" if missing else "")
+                           + (f"; not in the model: {', '.join(extra)}" if extra else "")
+                           + ("; order differs" if not missing and not extra else ""), source=src)
+        if not np.all(np.isfinite(self.capture.coefficients)) or not np.isfinite(self.capture.duration):
+            raise OcpError("captured motion contains NaN or infinite values", source=src)
+        if self.capture.duration <= 0:
+            raise OcpError("captured motion has no duration", source=src)
+        points = {c.name for c in self.model.contact_points}
+        for k, ph in enumerate(self.contacts):
+            if ph.point not in points:
+                raise OcpError(f"unknown contact point '{ph.point}'; the model has: "
+                               f"{', '.join(sorted(points)) or 'none'}", source=src,
+                               where=f"contacts[{k}]")
+            if not (0.0 <= ph.start < ph.end <= 1.0):
+                raise OcpError(f"contact phase must satisfy 0 ≤ start < end ≤ 1 (normalised time), "
+                               f"got {ph.start}..{ph.end}", source=src, where=f"contacts[{k}]")
+            if not np.all(np.isfinite(ph.footprint)):
+                raise OcpError("footprint is not finite", source=src, where=f"contacts[{k}]")
+        bodies = {b.name for b in self.model.bodies} | {GROUND}
+        for k, sp in enumerate(self.springs):
+            for b in (sp.body, sp.other):
+                if b not in bodies:
+                    raise OcpError(f"spring attached to unknown body '{b}'", source=src,
+                                   where=f"springs[{k}]")
+        g = np.asarray(self.gravity_vector, float)
+        if g.shape != (3,) or not np.all(np.isfinite(g)):
+            raise OcpError("gravity must be three finite numbers", source=src)
+        return self
+
+    def with_model(self, model: Model) -> "ConversionProblem":
+        return replace(self, model=model)

@@ -1,0 +1,140 @@
+"""Whole jobs: read inputs, build the problem, solve, write a result folder.
+
+A result folder holds ``motion.mot`` (the converted or checked motion,
+degrees, OpenSim-readable), ``solution/`` (everything per sample, reloadable
+with :meth:`Solution.load`), ``options.yaml`` (the resolved options),
+``problem.json`` (inputs and contact phases) and, written last,
+``metrics.json`` — a folder without it is an unfinished run.
+"""
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from ..config import dump_yaml
+from ..errors import OcpError, SolveError
+from ..io import atomic_write_text, prepare_output_dir
+from ..model.types import Model
+from ..motion.bspline import fit_trajectory
+from ..motion.table import CoordinateTable
+from .options import ConversionOptions, TranscriptionOptions
+from .problem import ContactPhase, ConversionProblem
+from .solution import Solution
+
+
+def capture_from_samples(model: Model, times, q, *, n_spans=None):
+    rot = [model.coordinate(c).motion_type == "rotational" for c in model.independent_coordinates]
+    return fit_trajectory(times, q, model.independent_coordinates, rotational=rot, n_spans=n_spans)
+
+
+def phases_from_detected(detected, t0: float, duration: float) -> tuple[ContactPhase, ...]:
+    out = []
+    for d in detected:
+        a = max(0.0, (d.t_start - t0) / duration)
+        b = min(1.0, (d.t_end - t0) / duration)
+        if b > a:
+            out.append(ContactPhase(d.point, a, b, d.footprint))
+    return tuple(out)
+
+
+def motion_table(sol: Solution, n: int | None = None) -> CoordinateTable:
+    """The solution's motion sampled on a uniform grid (radians)."""
+    tr = sol.trajectory()
+    n = n or max(2, int(round(sol.duration * 100)) + 1)
+    t = tr.times(n)
+    return CoordinateTable(time=t, labels=sol.coordinates, data=tr.q(t), in_degrees=False,
+                           name=f"ocp {sol.mode}")
+
+
+def write_result(out: Path, sol: Solution, problem: ConversionProblem, extra: dict | None = None) -> dict:
+    from ..motion.sto import write_sto
+    rotational = [c for c, r in zip(sol.coordinates, sol.rotational) if r]
+    write_sto(out / "motion.mot", motion_table(sol), in_degrees=True, rotational=rotational)
+    sol.save(out / "solution")
+    atomic_write_text(out / "options.yaml", dump_yaml(problem.options))
+    info = {
+        "model": problem.model.name,
+        "name": problem.name,
+        "coordinates": list(problem.model.independent_coordinates),
+        "contacts": [{"point": c.point, "start": c.start, "end": c.end, "footprint": list(c.footprint)}
+                     for c in problem.contacts],
+        "springs": [s.__dict__ for s in problem.springs],
+        "gravity": list(problem.gravity_vector),
+        "muscle_force_scale": {m.name: m.max_force_scale for m in problem.model.muscles
+                               if m.max_force_scale != 1.0},
+    }
+    info.update(extra or {})
+    atomic_write_text(out / "problem.json", json.dumps(info, indent=1, default=list))
+    metrics = sol.metrics()
+    metrics.update({k: v for k, v in (extra or {}).items() if k.startswith("wall_")})
+    atomic_write_text(out / "metrics.json", json.dumps(metrics, indent=1))
+    return metrics
+
+
+def solve_problem(problem: ConversionProblem, *, initialize: str = "inverse"):
+    """Solve a conversion with the method its options name."""
+    from .transcription import BSplineCollocation
+    tr = BSplineCollocation(problem)
+    opts = problem.options.solver
+    if opts.method == "bfgs":
+        from .bfgs import BfgsSolver
+        return BfgsSolver(tr).solve(), tr
+    from .ipopt import IpoptSolver, WarmStart
+    solver = IpoptSolver(tr)
+    warm = None
+    if initialize == "inverse":
+        first = solver.solve(fix_motion=True)
+        warm = WarmStart(first.warm.x)
+    sol = solver.solve(warm=warm)
+    sol.stats["build_s"] = solver.build_s
+    return sol, tr
+
+
+def run_inverse(model: Model, table: CoordinateTable, *, out, external_loads=None,
+                t0=None, t1=None, points: int | None = None, overwrite: bool = False,
+                options: ConversionOptions | None = None) -> dict:
+    from ..motion.coordinates import model_coordinates
+    from .ipopt import IpoptSolver
+    from .transcription import BSplineCollocation
+    out = prepare_output_dir(out, overwrite=overwrite)
+    wall0 = time.perf_counter()
+    times, q, notes = model_coordinates(table, model, t0=t0, t1=t1)
+    cap = capture_from_samples(model, times, q)
+    opts = options or ConversionOptions()
+    opts = replace(opts, transcription=replace(opts.transcription, duration_bounds=(1.0, 1.0)))
+    problem = ConversionProblem(model, cap, options=opts, name=str(table.source or "motion"))
+    n_points = points or len(times)
+    ext_bodies: tuple[str, ...] = ()
+    loads = None
+    if external_loads is not None:
+        loads = list(external_loads.evaluate(times[[0]]).values())
+        ext_bodies = tuple(l.body for l in loads)
+        bodies = {b.name for b in model.bodies}
+        for l in loads:
+            if l.body not in bodies:
+                raise OcpError(f"external force '{l.name}' acts on body '{l.body}', which the model "
+                               "lacks", source=external_loads.source)
+            if l.force_frame != "ground" or l.point_frame != "ground":
+                raise OcpError(f"external force '{l.name}' is not expressed in ground; only ground-"
+                               "expressed loads are supported", source=external_loads.source)
+    tr = BSplineCollocation(problem, external_bodies=ext_bodies, points=n_points)
+    ext = None
+    if loads is not None:
+        t_pts = cap.t0 + tr.s * cap.duration
+        ev = external_loads.evaluate(t_pts)
+        ext = np.vstack([np.vstack([ev[l.name].force.T, ev[l.name].point.T, ev[l.name].torque.T])
+                         for l in loads])
+    solver = IpoptSolver(tr)
+    sol = solver.solve(fix_motion=True, ext=ext, mode="inverse")
+    sol.stats["build_s"] = solver.build_s
+    wall = time.perf_counter() - wall0
+    metrics = write_result(out, sol, problem, {"notes": notes, "wall_total_s": wall,
+                                               "external_loads": str(external_loads.source) if external_loads else None})
+    if not sol.converged:
+        raise SolveError(f"inverse solve did not converge (IPOPT: {sol.status}); the last iterate "
+                         f"is kept in {out}", source=str(table.source))
+    return metrics

@@ -1,0 +1,147 @@
+"""The result of a conversion or inverse solve: everything per sample, saved
+to disk and reloadable.
+
+On disk a solution is a folder with ``solution.json`` (names, solver
+statistics, objective terms, metrics) and ``solution.npz`` (the arrays), both
+written atomically.
+"""
+from __future__ import annotations
+
+import io
+import json
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import OcpError
+from ..io import atomic_write_bytes, atomic_write_text
+from ..motion.bspline import BSplineBasis, SplineTrajectory
+
+ARRAYS = ("t", "s", "weights", "q", "qd", "qdd", "q_capture", "coefficients", "activations", "forces",
+          "controls", "tau_ext", "contact_forces", "contact_positions", "contact_active", "zmp",
+          "cop", "ground_force", "ground_moment")
+
+
+@dataclass
+class Solution:
+    coordinates: tuple[str, ...]
+    rotational: tuple[bool, ...]
+    root: tuple[bool, ...]
+    muscles: tuple[str, ...]
+    actuators: tuple[str, ...]
+    contact_points: tuple[str, ...]
+    n_spans: int
+    t0: float
+    duration: float
+    duration_capture: float
+    t: np.ndarray                 # (N,) collocation times
+    s: np.ndarray                 # (N,) normalised times
+    weights: np.ndarray           # (N,) quadrature weights on s
+    q: np.ndarray                 # (N, nq)
+    qd: np.ndarray
+    qdd: np.ndarray
+    q_capture: np.ndarray         # (N, nq) the capture at the same normalised times
+    coefficients: np.ndarray      # (n_coef, nq)
+    activations: np.ndarray       # (N, nm)
+    forces: np.ndarray            # (N, nm) N
+    controls: np.ndarray          # (N, na)
+    tau_ext: np.ndarray           # (N, nq); root entries are the balance term s
+    contact_forces: np.ndarray    # (N, nc, 3) ground reaction at each contact point
+    contact_positions: np.ndarray  # (N, nc, 3)
+    contact_active: np.ndarray    # (N, nc) bool
+    zmp: np.ndarray               # (N, 3) ZMP of the ground wrench the motion needs
+    cop: np.ndarray               # (N, 3) centre of pressure of the contact forces
+    ground_force: np.ndarray      # (N, 3) net force the ground must supply
+    ground_moment: np.ndarray     # (N, 3) about the ground origin
+    solver: str = "ipopt"
+    status: str = ""
+    converged: bool = False
+    iterations: int = 0
+    stats: dict = field(default_factory=dict)
+    objective: dict = field(default_factory=dict)
+    mode: str = "convert"
+
+    # ---------------------------------------------------------------- derived
+    def trajectory(self) -> SplineTrajectory:
+        return SplineTrajectory(self.coordinates, BSplineBasis(self.n_spans), self.coefficients,
+                                self.t0, self.duration)
+
+    def support_polygon(self, j: int) -> np.ndarray:
+        from ..physics.balance import support_polygon
+        on = self.contact_active[j]
+        return support_polygon(self.contact_positions[j, on][:, [0, 2]])
+
+    def metrics(self) -> dict:
+        rot = np.asarray(self.rotational, bool)
+        root = np.asarray(self.root, bool)
+        tau = self.tau_ext[:, ~root]
+        s = self.tau_ext[:, root]
+        rms = lambda a: float(np.sqrt(np.mean(a ** 2))) if a.size else 0.0  # noqa: E731
+        dq = np.degrees(self.q[:, rot] - self.q_capture[:, rot])
+        out = {
+            "converged": bool(self.converged),
+            "solver": self.solver,
+            "mode": self.mode,
+            "status": self.status,
+            "iterations": int(self.iterations),
+            "solve_wall_s": float(self.stats.get("solve_wall_s", float("nan"))),
+            "objective": float(self.objective.get("J", float("nan"))),
+            "objective_terms": {k: float(v) for k, v in self.objective.items()},
+            "tau_ext_rms": rms(tau),
+            "tau_ext_max": float(np.max(np.abs(tau))) if tau.size else 0.0,
+            "balance_residual_rms": rms(s),
+            "balance_residual_max": float(np.max(np.abs(s))) if s.size else 0.0,
+            "tracking_rms_deg": rms(dq),
+            "tracking_max_deg": float(np.max(np.abs(dq))) if dq.size else 0.0,
+            "duration_s": float(self.duration),
+            "duration_capture_s": float(self.duration_capture),
+            "n_coordinates": len(self.coordinates),
+            "n_muscles": len(self.muscles),
+            "n_collocation": int(len(self.t)),
+            "n_spans": int(self.n_spans),
+        }
+        if self.mode == "inverse":
+            out["reserve_rms"] = {c: rms(self.tau_ext[:, i]) for i, c in enumerate(self.coordinates)}
+        return out
+
+    # ---------------------------------------------------------------- disk
+    def save(self, folder: str | Path) -> Path:
+        folder = Path(folder)
+        folder.mkdir(parents=True, exist_ok=True)
+        buf = io.BytesIO()
+        np.savez_compressed(buf, **{k: getattr(self, k) for k in ARRAYS})
+        atomic_write_bytes(folder / "solution.npz", buf.getvalue())
+        meta = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ARRAYS}
+        meta = json.loads(json.dumps(meta, default=_jsonable))
+        meta["format"] = "ocp-solution"
+        meta["version"] = 1
+        atomic_write_text(folder / "solution.json", json.dumps(meta, indent=1))
+        return folder
+
+    @classmethod
+    def load(cls, folder: str | Path) -> "Solution":
+        folder = Path(folder)
+        try:
+            meta = json.loads((folder / "solution.json").read_text())
+            arrays = np.load(folder / "solution.npz")
+        except FileNotFoundError as exc:
+            raise OcpError(f"not a saved solution ({exc.filename} missing)", source=folder) from None
+        except (json.JSONDecodeError, ValueError) as exc:
+            raise OcpError(f"corrupt saved solution: {exc}", source=folder) from None
+        if meta.pop("format", None) != "ocp-solution":
+            raise OcpError("not an ocp solution folder", source=folder)
+        meta.pop("version", None)
+        for k in ("coordinates", "rotational", "root", "muscles", "actuators", "contact_points"):
+            meta[k] = tuple(meta[k])
+        return cls(**meta, **{k: arrays[k] for k in ARRAYS})
+
+
+def _jsonable(o):
+    if isinstance(o, np.generic):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, tuple):
+        return list(o)
+    raise TypeError(type(o))

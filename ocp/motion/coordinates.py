@@ -1,0 +1,54 @@
+"""Bring a coordinate table onto a model: names, units, window, NaNs.
+
+The single place where a user's .mot/.sto meets a body model, so every
+command reports mismatches the same way: missing and extra columns by name,
+NaN frames by time, degrees converted for rotational coordinates only.
+Columns of dependent (coupled) coordinates are dropped and recomputed from
+their couplers — files get them wrong (see the Moco example's patella betas).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import MotionError
+from ..model.types import Model
+from .table import CoordinateTable
+
+
+def model_coordinates(table: CoordinateTable, model: Model, *, t0: float | None = None,
+                      t1: float | None = None, allow_extra: bool = False) -> tuple[np.ndarray, np.ndarray, list[str]]:
+    """(times, q (n, nq) in model.independent_coordinates order, notes)."""
+    src = table.source
+    notes: list[str] = []
+    labels = list(table.labels)
+    indep = model.independent_coordinates
+    dependent = set(model.dependent_coordinates)
+    missing = [c for c in indep if c not in labels]
+    extra = [c for c in labels if c not in indep and c not in dependent]
+    if missing or (extra and not allow_extra):
+        parts = []
+        if missing:
+            parts.append(f"missing columns for model coordinates: {', '.join(missing)}")
+        if extra and not allow_extra:
+            parts.append(f"columns the model '{model.name}' lacks: {', '.join(extra)}")
+        raise MotionError("; ".join(parts), source=src)
+    if extra:
+        notes.append(f"ignored columns the model lacks: {', '.join(extra)}")
+    dropped = [c for c in labels if c in dependent]
+    if dropped:
+        notes.append(f"recomputed coupled coordinates from their constraints: {', '.join(dropped)}")
+    if t0 is not None or t1 is not None:
+        lo = table.time[0] if t0 is None else t0
+        hi = table.time[-1] if t1 is None else t1
+        if lo < table.time[0] - 1e-9 or hi > table.time[-1] + 1e-9 or hi <= lo:
+            raise MotionError(f"time window {lo:g}–{hi:g} s is outside the motion "
+                              f"({table.time[0]:g}–{table.time[-1]:g} s)", source=src)
+        table = table.window(lo, hi)
+    rotational = [c for c in indep if model.coordinate(c).motion_type == "rotational"]
+    if table.in_degrees:
+        table = table.to_radians(rotational)
+    sub = table.select(list(indep))
+    sub.check_finite()
+    if len(sub.time) < 4:
+        raise MotionError(f"needs at least 4 frames, the window has {len(sub.time)}", source=src)
+    return np.asarray(sub.time, float), np.asarray(sub.data, float), notes

@@ -1,0 +1,259 @@
+"""Muscle paths of small hand-built models against closed forms."""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from ocp.model.functions import Linear, MultivariatePolynomial
+from ocp.model.types import (Body, ConditionalPathPoint, Coordinate, FunctionPath, GeometryPath,
+                             Joint, Model, MovingPathPoint, Muscle, Offset, PathPoint, PathWrap,
+                             TransformAxis, WrapObject)
+from ocp.physics import paths
+from ocp.physics.paths import MusclePaths, path_length
+
+A, B = 0.3, 0.2          # origin / insertion distances from the pin
+
+
+def pin_model(*muscles: Muscle, wraps: tuple[WrapObject, ...] = ()) -> Model:
+    link = Body("link", 1.0, (0.1, 0.0, 0.0), (0.01, 0.01, 0.01, 0.0, 0.0, 0.0))
+    pin = Joint("pin", "PinJoint", Offset("ground"), Offset("link"),
+                (TransformAxis("rotation", (0.0, 0.0, 1.0), ("theta",), Linear(1.0, 0.0)),),
+                ("theta",))
+    return Model("pin", (0.0, -9.81, 0.0), (link,), (pin,),
+                 (Coordinate("theta", "pin", "rotational", range=(-3.2, 3.2)),),
+                 muscles=muscles, wrap_objects=wraps)
+
+
+def muscle(name, points, wraps=()) -> Muscle:
+    return Muscle(name, "Thelen2003Muscle", 500.0, 0.1, 0.2, 0.0, 10.0,
+                  GeometryPath(tuple(points), tuple(wraps)))
+
+
+def evaluate(model, thetas, thetadot=1.0):
+    mp = MusclePaths(model)
+    n = len(thetas)
+    L = np.asarray(mp.lengths.map(n)(np.atleast_2d(thetas)), float)
+    r = np.asarray(mp.moment_arms.map(n)(np.atleast_2d(thetas)), float)
+    v = np.asarray(mp.speeds.map(n)(np.atleast_2d(thetas), thetadot), float)
+    return L, r, v
+
+
+def test_point_to_point_over_a_pin():
+    m = muscle("m", [PathPoint("o", "ground", (A, 0, 0)), PathPoint("i", "link", (B, 0, 0))])
+    th = np.linspace(0.05, 3.0, 60)
+    L, r, v = evaluate(pin_model(m), th, thetadot=0.7)
+    l_exact = np.sqrt(A ** 2 + B ** 2 - 2 * A * B * np.cos(th))
+    r_exact = -A * B * np.sin(th) / l_exact
+    assert np.max(np.abs(L[0] - l_exact)) < 1e-15
+    assert np.max(np.abs(r[0] - r_exact)) < 1e-15
+    assert np.max(np.abs(v[0] + 0.7 * r_exact)) < 1e-15       # dl/dt = −r θ̇
+
+
+def pulley(z_ins=0.05, R=0.03, d1=0.12, d2=0.1):
+    wrap = WrapObject("pulley", "ground", "cylinder", (0, 0, 0), (0, 0, 0), radius=R, length=1.0)
+    m = muscle("m", [PathPoint("o", "ground", (-d1, 0, 0)), PathPoint("i", "link", (d2, 0, z_ins))],
+               [PathWrap("pulley")])
+    return pin_model(m, wraps=(wrap,))
+
+
+def test_pulley_has_constant_moment_arm_while_wrapped():
+    """Origin and insertion at d1, d2 from the axis of a cylinder of radius R
+    centred on the pin: wrapped, H = t1 + t2 + R(π − θ − α1 − α2) and
+    L = √(H² + Δz²), so r = R·H/L; once the line clears the pulley it is the
+    straight-line law."""
+    R, d1, d2, dz = 0.03, 0.12, 0.1, 0.05
+    a1, a2 = math.acos(R / d1), math.acos(R / d2)
+    t1, t2 = math.sqrt(d1 ** 2 - R ** 2), math.sqrt(d2 ** 2 - R ** 2)
+    switch = math.pi - a1 - a2
+    th = np.linspace(0.15, 2.8, 400)
+    L, r, _ = evaluate(pulley(dz, R, d1, d2), th)
+    H = t1 + t2 + R * (math.pi - th - a1 - a2)
+    wrapped = th < switch
+    band = np.abs(th - switch) < 0.006       # ON_OFF_WIDTH/2 of arc angle, plus margin
+    l_str = np.sqrt(d1 ** 2 + d2 ** 2 + 2 * d1 * d2 * np.cos(th) + dz ** 2)
+    l_exact = np.where(wrapped, np.sqrt(H ** 2 + dz ** 2), l_str)
+    r_exact = np.where(wrapped, R * H / np.sqrt(H ** 2 + dz ** 2), d1 * d2 * np.sin(th) / l_str)
+    assert wrapped.sum() > 50 and (~wrapped).sum() > 50
+    assert np.max(np.abs(L[0] - l_exact)[~band]) < 1e-14
+    assert np.max(np.abs(r[0] - r_exact)[~band]) < 1e-14
+    assert np.max(np.abs(L[0] - l_exact)[band]) < 1e-6          # κε²/8
+    # moment arm continuous through the switch (the wrap is tangent there)
+    assert np.max(np.abs(np.diff(r[0]))) < 5 * np.max(np.abs(np.diff(r_exact)))
+
+
+def test_pulley_hessian_finite_through_the_switch():
+    model = pulley()
+    mp = MusclePaths(model)
+    q = ca.SX.sym("q")
+    hess = ca.Function("h", [q], [ca.jacobian(mp.moment_arms(q), q)])
+    th = np.linspace(0.5, 0.62, 241)
+    h = np.asarray(hess.map(th.size)(np.atleast_2d(th)), float)
+    assert np.all(np.isfinite(h)) and np.max(np.abs(h)) < 1.0
+
+
+def test_moving_path_point():
+    moving = MovingPathPoint("o", "ground", (0.0, 0.0, 0.0), x=("theta", Linear(0.1, A)))
+    m = muscle("m", [moving, PathPoint("i", "link", (B, 0, 0))])
+    th = np.linspace(0.1, 3.0, 40)
+    L, r, _ = evaluate(pin_model(m), th)
+    a = A + 0.1 * th
+    l_exact = np.sqrt(a ** 2 + B ** 2 - 2 * a * B * np.cos(th))
+    dl = ((a - B * np.cos(th)) * 0.1 + a * B * np.sin(th)) / l_exact
+    assert np.max(np.abs(L[0] - l_exact)) < 1e-15
+    assert np.max(np.abs(r[0] + dl)) < 1e-14
+
+
+def conditional_model(lo=1.0, hi=2.0):
+    via = ConditionalPathPoint("v", "ground", (0.0, 0.15, 0.0), "theta", (lo, hi))
+    return pin_model(muscle("m", [PathPoint("o", "ground", (A, 0, 0)), via,
+                                  PathPoint("i", "link", (B, 0, 0))]))
+
+
+def conditional_pieces(th):
+    o, v = np.array([A, 0.0]), np.array([0.0, 0.15])
+    ins = np.stack([B * np.cos(th), B * np.sin(th)], -1)
+    without = np.linalg.norm(ins - o, axis=-1)
+    with_v = np.linalg.norm(v - o) + np.linalg.norm(ins - v, axis=-1)
+    return without, with_v
+
+
+def test_conditional_point_is_continuity_repaired_and_exact_outside_bands():
+    lo, hi = 1.0, 2.0
+    th = np.linspace(0.2, 2.8, 521)
+    L, r, _ = evaluate(conditional_model(lo, hi), th)
+    without, with_v = conditional_pieces(th)
+    w_lo, v_lo = conditional_pieces(np.array([lo]))
+    w_hi, v_hi = conditional_pieces(np.array([hi]))
+    jump_lo, jump_hi = (v_lo - w_lo)[0], (v_hi - w_hi)[0]
+    assert jump_lo > 0.01                                     # OpenSim's length jumps here
+    # the home interval (default θ = 0 lies below lo) is exact; the others are shifted
+    expected = np.where(th < lo, without,
+                        np.where(th <= hi, with_v - jump_lo, without + jump_hi - jump_lo))
+    band = (np.abs(th - lo) < 0.5 * paths.COND_WIDTH + 1e-9) | \
+           (np.abs(th - hi) < 0.5 * paths.COND_WIDTH + 1e-9)
+    assert np.max(np.abs(L[0] - expected)[~band]) < 1e-14
+    # moment arms are OpenSim's (derivative of the active piece) outside the bands
+    h = 1e-6
+    wp, vp = conditional_pieces(th + h)
+    wm, vm = conditional_pieces(th - h)
+    r_exact = -np.where((th >= lo) & (th <= hi), vp - vm, wp - wm) / (2 * h)
+    assert np.max(np.abs(r[0] - r_exact)[~band]) < 1e-8
+    # no jump left: continuous across both range ends
+    assert np.max(np.abs(np.diff(L[0]))) < 1.2 * np.max(np.abs(r[0])) * (th[1] - th[0])
+
+
+def test_conditional_point_with_numeric_values_follows_opensim_outside_bands():
+    """Without free symbols the shift cannot be formed: the blend alone, so
+    the numbers are OpenSim's own outside the bands."""
+    model = conditional_model()
+    m = model.muscles[0]
+    from ocp.physics.skeleton import Skeleton
+    sk = Skeleton(model)
+    for theta, active in ((0.5, False), (1.5, True), (2.5, False)):
+        q = ca.DM([theta])
+        L = float(ca.evalf(path_length(model, m, sk.body_poses(q), sk.coordinate_values(q))))
+        without, with_v = conditional_pieces(np.array([theta]))
+        assert L == pytest.approx((with_v if active else without)[0], abs=1e-15)
+
+
+def test_function_path_polynomial():
+    poly = MultivariatePolynomial(1, 2, (0.31, -0.02, 0.004))
+    m = Muscle("f", "Thelen2003Muscle", 500.0, 0.1, 0.2, 0.0, 10.0,
+               FunctionPath(("theta",), poly))
+    th = np.linspace(-1.0, 2.0, 31)
+    L, r, v = evaluate(pin_model(m), th, thetadot=2.0)
+    assert np.max(np.abs(L[0] - (0.31 - 0.02 * th + 0.004 * th ** 2))) < 1e-15
+    assert np.max(np.abs(r[0] - (0.02 - 0.008 * th))) < 1e-15
+    assert np.max(np.abs(v[0] + 2.0 * r[0])) < 1e-15
+
+
+# ---------------------------------------------------------------- hand-made poses
+
+GROUND_ONLY = {"ground": (ca.DM.eye(3), ca.DM.zeros(3, 1))}
+
+
+def ground_model(points, wraps, objects) -> Model:
+    return Model("static", (0, -9.81, 0), (), (), (), muscles=(muscle("m", points, wraps),),
+                 wrap_objects=tuple(objects))
+
+
+def cylinder(name, centre, R=0.02, body="ground", orientation=(0.0, 0.0, 0.0)):
+    return WrapObject(name, body, "cylinder", centre, orientation, radius=R, length=1.0)
+
+
+def belt_length(s, R):
+    """Path under two equal cylinders at (±s, 0) from (−3s, −R/2) to (3s, −R/2)."""
+    d = math.sqrt(4 * s * s + R * R / 4)
+    alpha, beta = math.acos(R / d), math.pi + math.atan(R / (4 * s))
+    return 2 * (math.sqrt(d * d - R * R) + R * (1.5 * math.pi - beta - alpha)) + 2 * s
+
+
+def test_two_wraps_on_one_segment_chain_to_the_belt_length():
+    s, R = 0.05, 0.02
+    objs = [cylinder("A", (-s, 0, 0), R), cylinder("B", (s, 0, 0), R)]
+    pts = [PathPoint("o", "ground", (-3 * s, -R / 2, 0)), PathPoint("i", "ground", (3 * s, -R / 2, 0))]
+    for order in (["A", "B"], ["B", "A"]):       # PathWrapSet order does not matter
+        model = ground_model(pts, [PathWrap(n) for n in order], objs)
+        L = float(ca.evalf(path_length(model, model.muscles[0], GROUND_ONLY, {})))
+        assert L == pytest.approx(belt_length(s, R), abs=1e-12)
+
+
+def test_range_rule_and_first_segment_precedence():
+    R = 0.02
+    obj = cylinder("C", (0.0, 0.0, 0.0), R)
+    o, v, i = (-0.1, 0.005, 0.0), (0.1, 0.004, 0.0), (0.1, 0.2, 0.0)
+    pts = [PathPoint("o", "ground", o), PathPoint("v", "ground", v), PathPoint("i", "ground", i)]
+    seg1 = float(ca.evalf(path_length(ground_model(pts[:2], [PathWrap("C")], [obj]),
+                                      muscle("x", pts[:2], [PathWrap("C")]), GROUND_ONLY, {})))
+    straight = np.linalg.norm(np.subtract(v, o)) + np.linalg.norm(np.subtract(i, v))
+    rest = np.linalg.norm(np.subtract(i, v))
+    assert seg1 > np.linalg.norm(np.subtract(v, o)) + 1e-3
+
+    def total(rng):
+        model = ground_model(pts, [PathWrap("C", range=rng)], [obj])
+        return float(ca.evalf(path_length(model, model.muscles[0], GROUND_ONLY, {})))
+
+    assert total((-1, -1)) == pytest.approx(seg1 + rest, abs=1e-14)
+    assert total((1, 2)) == pytest.approx(seg1 + rest, abs=1e-14)
+    assert total((2, 3)) == pytest.approx(straight, abs=1e-14)    # only v→i considered
+    # a second crossing segment gives way to the first (OpenSim: first mandatory wrap)
+    pts2 = [PathPoint("o", "ground", o), PathPoint("v", "ground", v),
+            PathPoint("i", "ground", (-0.1, 0.003, 0.0))]
+    model = ground_model(pts2, [PathWrap("C")], [obj])
+    both = float(ca.evalf(path_length(model, model.muscles[0], GROUND_ONLY, {})))
+    assert both == pytest.approx(seg1 + np.linalg.norm(np.subtract((-0.1, 0.003, 0.0), v)),
+                                 abs=1e-14)
+
+
+def test_frames_rigid_motion_invariance_and_wrap_orientation():
+    """Everything on one body: the length does not depend on the body's pose;
+    a cylinder turned by 90° about y wraps like one along z."""
+    R = 0.02
+    turned = cylinder("T", (0.01, 0.02, 0.03), R, body="b", orientation=(0.0, math.pi / 2, 0.0))
+    # in the turned cylinder's frame its axis is the body's x: points straddle it in y–z
+    pts = [PathPoint("o", "b", (0.05, 0.025, 0.03 - 0.1)), PathPoint("i", "b", (-0.02, 0.018, 0.13))]
+    model = Model("rigid", (0, -9.81, 0), (Body("b", 1.0, (0, 0, 0), (1, 1, 1, 0, 0, 0)),), (), (),
+                  muscles=(muscle("m", pts, [PathWrap("T")]),), wrap_objects=(turned,))
+    rng = np.random.default_rng(11)
+    lengths = []
+    for _ in range(5):
+        rot = ca.DM(_random_rotation(rng))
+        poses = {"ground": GROUND_ONLY["ground"], "b": (rot, ca.DM(rng.normal(size=(3, 1))))}
+        lengths.append(float(ca.evalf(path_length(model, model.muscles[0], poses, {}))))
+    assert np.ptp(lengths) < 1e-14
+    # the same geometry in the cylinder's own frame (x_w = R_wᵀ(x − t))
+    Rw = np.array([[0, 0, 1], [0, 1, 0], [-1, 0, 0]], float)      # rotation about y by 90°
+    local = [Rw.T @ (np.array(p.location) - np.array(turned.translation)) for p in pts]
+    from ocp.physics.wrapping import WrapCylinder
+    direct = float(WrapCylinder(R, 1.0).wrap(local[0], local[1]).length(local[0], local[1]))
+    assert lengths[0] == pytest.approx(direct, abs=1e-14)
+    assert direct > np.linalg.norm(local[1] - local[0]) + 1e-4
+
+
+def _random_rotation(rng):
+    q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    return q * np.sign(np.linalg.det(q))

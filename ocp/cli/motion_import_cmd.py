@@ -1,0 +1,104 @@
+"""``ocp motion import``: retarget captured motion onto a body model.
+
+    ocp motion import SRC --model MODEL [--mapping NAME|FILE] [--skeleton FILE.asf]
+                      [--t0 S --t1 S] [--static FILE] [--no-scale] [--mass KG]
+                      [--model-out FILE.json] -o OUT.mot [--json] [--overwrite]
+
+SRC is markers (.trc, .c3d) or a skeleton motion (.bvh, or .amc with
+--skeleton).  The model is sized to the performer (skeletons: from their bone
+lengths; markers: from a --static trial, otherwise used as given), the
+coordinates are found by whole-clip inverse kinematics and written as an
+OpenSim motion (.mot, angles in degrees).  --model-out saves the sized model.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from ..errors import OcpError
+
+
+def register(actions) -> None:
+    p = actions.add_parser("import", help="retarget markers or a skeleton motion onto a model "
+                                          "(writes .mot)",
+                           description=__doc__.splitlines()[0])
+    p.add_argument("source", metavar="SRC", help="markers (.trc, .c3d) or skeleton motion "
+                                                 "(.bvh, .amc)")
+    p.add_argument("--model", required=True, metavar="MODEL",
+                   help="'default', a native .json or an OpenSim .osim model")
+    p.add_argument("--mapping", metavar="NAME|FILE",
+                   help="packaged mapping name or a mapping .yaml (default: from the source type)")
+    p.add_argument("--skeleton", metavar="FILE.asf", help="ASF skeleton (needed for .amc files)")
+    p.add_argument("--t0", type=float, metavar="S", help="first time to use (s)")
+    p.add_argument("--t1", type=float, metavar="S", help="last time to use (s)")
+    p.add_argument("--static", metavar="FILE", help="static marker trial to size the model from")
+    p.add_argument("--no-scale", action="store_true", help="use the model as it is sized")
+    p.add_argument("--mass", type=float, metavar="KG", help="total mass of the sized model")
+    p.add_argument("--model-out", metavar="FILE.json", help="also write the sized model")
+    p.add_argument("-o", "--output", required=True, metavar="OUT.mot", help="motion to write")
+    p.add_argument("--json", action="store_true", help="print a final JSON summary line")
+    p.add_argument("--overwrite", action="store_true", help="replace existing output files")
+    p.set_defaults(func=_import)
+
+
+def _check_output(path: Path, overwrite: bool) -> None:
+    if path.exists() and not overwrite:
+        raise OcpError("already exists; pass --overwrite to replace it", source=path)
+    if path.exists() and path.is_dir():
+        raise OcpError("is a directory; give a file name", source=path)
+
+
+def _import(args: argparse.Namespace) -> int:
+    from ..motion.ik import rotational_coordinates
+    from ..motion.retarget import retarget
+    from ..motion.sto import format_sto
+    from ..io import atomic_write_text
+
+    out = Path(args.output)
+    _check_output(out, args.overwrite)
+    model_out = Path(args.model_out) if args.model_out else None
+    if model_out is not None:
+        _check_output(model_out, args.overwrite)
+        if model_out.suffix.lower() != ".json":
+            raise OcpError("the sized model is written in ocp's native format: give a .json "
+                           "file", source=model_out)
+    if args.mass is not None and not args.mass > 0:
+        raise OcpError(f"--mass must be positive, got {args.mass}")
+    if args.no_scale and args.static:
+        raise OcpError("--static sizes the model; it cannot go with --no-scale")
+    result = retarget(args.source, args.model, mapping=args.mapping, skeleton=args.skeleton,
+                      t0=args.t0, t1=args.t1, scale=not args.no_scale, static=args.static,
+                      total_mass=args.mass)
+    model, table, report = result
+    # Everything is computed before anything is written.
+    text = format_sto(table, in_degrees=True, rotational=rotational_coordinates(model),
+                      name=table.name)
+    if model_out is not None:
+        from ..model.native import dumps_model
+        model_text = dumps_model(model)
+        atomic_write_text(model_out, model_text)
+    atomic_write_text(out, text)
+    summary = {"frames": report["frames"], "marker_rms_m": report["marker_rms_m"],
+               "marker_max_m": report["marker_max_m"],
+               "worst_frame_rms_m": report["worst_frame_rms_m"], "output": str(out),
+               "mapping": report["mapping"], "up": report["up"],
+               "scale_factors": report["scale_factors"], "total_mass_kg": report["total_mass_kg"]}
+    if model_out is not None:
+        summary["model_output"] = str(model_out)
+    if args.json:
+        print(json.dumps(summary))
+        return 0
+    print(f"{out}: {report['frames']} frames, {len(table.labels)} coordinates "
+          f"(mapping {Path(report['mapping']).stem})")
+    print(f"  marker RMS {report['marker_rms_m'] * 100:.2f} cm, max "
+          f"{report['marker_max_m'] * 100:.2f} cm"
+          + ("" if report["good"] else "  (OpenSim's guidance: RMS < 2 cm, max < 4 cm)"))
+    if report["scale_factors"]:
+        shown = ", ".join(f"{b} {sum(f) / 3:.3f}" for b, f in report["scale_factors"].items())
+        print(f"  sized from {report['scaling']}: {shown}")
+    else:
+        print(f"  sizing: {report['scaling']}")
+    if model_out is not None:
+        print(f"  sized model written to {model_out}")
+    return 0

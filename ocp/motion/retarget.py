@@ -1,0 +1,590 @@
+"""Captured motion onto the body model, and back.
+
+:func:`retarget` takes markers (TRC, C3D) or a skeleton motion (BVH, ASF +
+AMC) and a model and returns the model sized to the performer, the model's
+coordinates over the clip and a report:
+
+1. the mapping (chosen from the source type unless given) is checked against
+   the data and the model;
+2. the source's vertical axis is turned onto the model's (the mapping's
+   ``up``, or detected: the source axis along which the targets' positions
+   correlate best with their heights in the model's default pose);
+3. sizing (paper, step 1): skeleton sources are measured on their own bone
+   lengths; marker sources only with a static trial (``static=``), otherwise
+   the model is taken as already sized (OpenSim's workflow: Scale once on a
+   static trial, then IK);
+4. inverse kinematics (:mod:`ocp.motion.ik`): a frame-by-frame pass; targets
+   marked ``register`` in the mapping get their body-fixed locations
+   re-estimated from it (the mean of their measured positions in the body
+   frame) and the frames are solved again; then the whole clip is solved as
+   one problem from there.
+
+:func:`apply_to_source` is the way back for animators: it writes a converted
+motion onto the original BVH skeleton.  For every source joint the mapping
+ties to a model body (``segments``) it keeps, frame by frame, the joint's
+orientation relative to that body in the original retargeting, and applies it
+to the body's converted orientation; the root-most driven joint takes the
+pelvis's displacement the same way.  Joints not driven keep their original
+local rotations (arms, hands, neck and head for gait2392).  An unchanged
+motion therefore writes back the original channels (to round-off); a motion
+of another duration is matched by normalised time.
+"""
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from ..errors import MotionError
+from ..model.types import Model
+from .ik import IKSettings, IKTarget, InverseKinematics, ModelPoses, independent_table, \
+    rotational_coordinates
+from .mapping import MotionMapping, ResolvedMapping, choose_mapping, load_mapping
+from .table import (POSITION_CHANNELS, C3DRecord, CoordinateTable, MarkerTable, SkeletonMotion,
+                    euler_matrix)
+
+REGISTRATION_ROUNDS = 1
+
+
+@dataclass(frozen=True, eq=False)
+class Retargeting:
+    """What :func:`retarget` returns; unpacks as ``model, coordinates, report``."""
+    model: Model
+    coordinates: CoordinateTable
+    report: dict
+    mapping: ResolvedMapping
+    up_rotation: np.ndarray        # p_model = up_rotation @ p_source
+    source: str | None = None
+
+    def __iter__(self):
+        return iter((self.model, self.coordinates, self.report))
+
+
+# --------------------------------------------------------------------------- sources
+def _load_source(source, skeleton):
+    if isinstance(source, C3DRecord):
+        return source.markers
+    if isinstance(source, (MarkerTable, SkeletonMotion)):
+        if skeleton is not None:
+            raise MotionError("skeleton= is only for .amc files", source=source.source)
+        return source
+    if isinstance(source, (str, os.PathLike)):
+        from .read import read_motion
+        path = Path(source)
+        kw = {}
+        if path.suffix.lower() == ".amc":
+            kw["skeleton"] = skeleton
+        elif skeleton is not None:
+            raise MotionError("--skeleton is only for .amc files", source=path)
+        motion = read_motion(path, **kw)
+        if isinstance(motion, (MarkerTable, SkeletonMotion)):
+            return motion
+        raise MotionError("is not captured motion: give markers (.trc, .c3d) or a skeleton "
+                          "motion (.bvh, .amc)", source=path)
+    raise MotionError(f"cannot retarget a {type(source).__name__}; give markers or a skeleton "
+                      "motion")
+
+
+def _kind(motion) -> str:
+    if isinstance(motion, MarkerTable):
+        return "markers"
+    return "asf" if motion.skeleton.format == "asf" else "bvh"
+
+
+def _times(motion) -> np.ndarray:
+    return np.asarray(motion.time, float)
+
+
+def _window(motion, t0, t1):
+    if t0 is None and t1 is None:
+        return motion
+    time = _times(motion)
+    lo = time[0] if t0 is None else float(t0)
+    hi = time[-1] if t1 is None else float(t1)
+    if isinstance(motion, MarkerTable):
+        return motion.window(lo, hi)
+    from .table import _window_mask
+    mask = _window_mask(time, lo, hi, motion.source, "frame")
+    first = int(np.argmax(mask))
+    return _WindowedSkeleton(replace(motion, frames=motion.frames[mask]), first)
+
+
+@dataclass(frozen=True, eq=False)
+class _WindowedSkeleton:
+    """A skeleton motion cut to a window, remembering where it started."""
+    motion: SkeletonMotion
+    first_frame: int
+
+    @property
+    def time(self) -> np.ndarray:
+        return (self.first_frame + np.arange(self.motion.n_frames)) * self.motion.frame_time
+
+
+def _skeleton_motion(m) -> SkeletonMotion:
+    return m.motion if isinstance(m, _WindowedSkeleton) else m
+
+
+def source_point_names(motion) -> tuple[str, ...]:
+    if isinstance(motion, MarkerTable):
+        return motion.names
+    motion = _skeleton_motion(motion)
+    return motion.skeleton.names + motion.end_site_positions()[0]
+
+
+def source_points(motion, names: Sequence[str]) -> np.ndarray:
+    """Positions (n_frames, len(names), 3), metres, of markers or of joint
+    centres / end sites (``<joint>.end``) of a skeleton motion."""
+    if isinstance(motion, MarkerTable):
+        return np.array(motion.select(list(names)).positions)
+    motion = _skeleton_motion(motion)
+    site_names, sites = motion.end_site_positions()
+    index = {n: ("joint", i) for i, n in enumerate(motion.skeleton.names)}
+    index.update({n: ("site", i) for i, n in enumerate(site_names)})
+    joints = motion.joint_positions()
+    cols = []
+    for n in names:
+        kind, i = index[n]
+        cols.append(joints[:, i] if kind == "joint" else sites[:, i])
+    return np.stack(cols, axis=1)
+
+
+# --------------------------------------------------------------------------- up axis
+_AXES = {"X": 0, "Y": 1, "Z": 2}
+
+
+def model_up(model: Model) -> np.ndarray:
+    g = np.asarray(model.gravity, float)
+    return -g / np.linalg.norm(g) if np.linalg.norm(g) > 0 else np.array([0.0, 1.0, 0.0])
+
+
+def rotation_between(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """The smallest rotation R with R u = v (unit vectors)."""
+    u = u / np.linalg.norm(u)
+    v = v / np.linalg.norm(v)
+    c = float(u @ v)
+    if c > 1 - 1e-12:
+        return np.eye(3)
+    if c < -1 + 1e-12:
+        perp = np.eye(3)[int(np.argmin(np.abs(u)))]
+        axis = np.cross(u, perp)
+        axis /= np.linalg.norm(axis)
+        return 2 * np.outer(axis, axis) - np.eye(3)
+    k = np.cross(u, v)
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + K + K @ K / (1 + c)
+
+
+def detect_up(positions: np.ndarray, heights: np.ndarray) -> np.ndarray:
+    """The signed source axis (unit vector) along which the targets'
+    positions follow their model heights best (mean correlation over up to
+    20 frames spread over the clip)."""
+    n = positions.shape[0]
+    frames = np.unique(np.linspace(0, n - 1, min(n, 20)).round().astype(int))
+    best, best_score = np.array([0.0, 1.0, 0.0]), -np.inf
+    for axis in range(3):
+        scores = []
+        for k in frames:
+            x = positions[k, :, axis]
+            ok = np.isfinite(x) & np.isfinite(heights)
+            if ok.sum() < 3 or np.std(x[ok]) == 0 or np.std(heights[ok]) == 0:
+                continue
+            scores.append(np.corrcoef(x[ok], heights[ok])[0, 1])
+        if not scores:
+            continue
+        s = float(np.mean(scores))
+        for sign in (1.0, -1.0):
+            if sign * s > best_score:
+                best_score = sign * s
+                best = sign * np.eye(3)[axis]
+    return best
+
+
+def _up_rotation(mapping: MotionMapping, model: Model, positions: np.ndarray,
+                 default_points: np.ndarray) -> tuple[np.ndarray, str]:
+    up_m = model_up(model)
+    if mapping.up is not None:
+        sign = -1.0 if mapping.up[0] == "-" else 1.0
+        u = sign * np.eye(3)[_AXES[mapping.up[1]]]
+        label = mapping.up
+    else:
+        u = detect_up(positions, default_points @ up_m)
+        k = int(np.argmax(np.abs(u)))
+        label = ("+" if u[k] > 0 else "-") + "XYZ"[k] + " (detected)"
+    return rotation_between(u, up_m), label
+
+
+# --------------------------------------------------------------------------- sizing
+def _scaled_point(spec_body_point: bool, point, factors, body):
+    if not spec_body_point or body not in factors:
+        return point
+    return tuple(float(a * b) for a, b in zip(point, factors[body]))
+
+
+def _targets_on(model: Model, resolved: ResolvedMapping, factors: Mapping) -> list[IKTarget]:
+    """The mapping's targets resolved on ``model`` (a sized model: joint,
+    marker and contact points come from it; explicit body points are scaled
+    by their body's factors)."""
+    again = resolved.mapping.resolve(model, resolved.source_names)
+    out = []
+    for t in again.targets:
+        is_body_point = t.spec.model.body is not None
+        out.append(replace(t.target, point=_scaled_point(is_body_point, t.target.point,
+                                                          factors, t.target.body)))
+    return out
+
+
+def _measure(resolved: ResolvedMapping, measured_points: np.ndarray,
+             model_points: np.ndarray):
+    from ..model.scaling import ScaleMeasurement
+    out = []
+    for m in resolved.measurements:
+        meas, mod = [], []
+        for a, b in m.pairs:
+            d = np.linalg.norm(measured_points[:, a] - measured_points[:, b], axis=1)
+            d = d[np.isfinite(d)]
+            meas.append(float(np.median(d)) if d.size else math.nan)
+            mod.append(float(np.linalg.norm(model_points[a] - model_points[b])))
+        out.append(ScaleMeasurement(m.name, m.bodies, tuple(meas), tuple(mod), m.axes))
+    return out
+
+
+def _static_trial(static) -> MarkerTable:
+    if isinstance(static, C3DRecord):
+        return static.markers
+    if isinstance(static, MarkerTable):
+        return static
+    from .read import read_motion
+    table = read_motion(static)
+    if not isinstance(table, MarkerTable):
+        raise MotionError("a static trial must hold markers (.trc or .c3d)", source=static)
+    return table
+
+
+def default_target_points(model: Model, targets: Sequence[IKTarget]) -> np.ndarray:
+    """Ground positions (m, 3) of targets with the model at its default pose."""
+    poses = ModelPoses(model)
+    q = np.array([model.coordinate(c).default_value for c in model.independent_coordinates])
+    P = poses(q[None, :])
+    return np.array([P[t.body][0][0] @ np.asarray(t.point, float) + P[t.body][1][0]
+                     for t in targets])
+
+
+# --------------------------------------------------------------------------- registration
+def _register(ik: InverseKinematics, Q: np.ndarray, positions: np.ndarray,
+              locals_: np.ndarray, which: Sequence[int]) -> np.ndarray:
+    poses = ik.body_poses(Q)
+    out = locals_.reshape(-1, 3).copy()
+    for i in which:
+        body = ik.targets[i].body
+        R, p = poses[body]
+        x = positions[:, i]
+        ok = np.isfinite(x).all(axis=1)
+        if ok.sum() == 0:
+            continue
+        local = np.einsum("nji,nj->ni", R[ok], x[ok] - p[ok])
+        out[i] = local.mean(axis=0)
+    return out.reshape(-1)
+
+
+# --------------------------------------------------------------------------- retarget
+def retarget(source, model: Model | str | os.PathLike, *, mapping=None, skeleton=None,
+             t0: float | None = None, t1: float | None = None, scale: bool = True,
+             static: MarkerTable | str | os.PathLike | None = None,
+             total_mass: float | None = None, prescribed: Mapping[str, float] | None = None,
+             settings: IKSettings | None = None) -> Retargeting:
+    """Retarget ``source`` (markers or a skeleton motion, a path or an object)
+    onto ``model`` (a Model, ``"default"`` or a model file).  See the module
+    doc; ``prescribed`` holds coordinates at fixed values (radians/metres)
+    besides the mapping's ``locked`` ones; ``total_mass`` (kg) sets the sized
+    model's mass.  Returns a :class:`Retargeting` (``model, coordinates,
+    report = retarget(...)``)."""
+    from ..model import load_model
+    from ..model.scaling import factors_from_measurements, scale_model
+
+    if not isinstance(model, Model):
+        model = load_model(model)
+    motion = _window(_load_source(source, skeleton), t0, t1)
+    base = _skeleton_motion(motion)
+    label = base.source
+    kind = _kind(base)
+    names = source_point_names(motion)
+    if mapping is None:
+        mp = choose_mapping(kind, names, model=model, source=label)
+    else:
+        mp = load_mapping(mapping)
+    want = "markers" if kind == "markers" else "skeleton"
+    if mp.kind != want:
+        raise MotionError(f"mapping is for {mp.kind} data but the source holds "
+                          f"{'markers' if want == 'markers' else 'a skeleton'}", source=mp.label)
+    resolved = mp.resolve(model, names, source=label)
+    positions = source_points(motion, resolved.source_names)
+    time = _times(motion)
+    if not np.isfinite(positions).any():
+        raise MotionError("no mapped point is measured in any frame", source=label)
+
+    default_points = default_target_points(model, resolved.ik_targets)
+    R_up, up_label = _up_rotation(mp, model, positions, default_points)
+    positions = positions @ R_up.T
+
+    factors: dict = {}
+    scaling_note = "not requested"
+    measurements = []
+    if scale:
+        if kind == "markers" and static is None:
+            scaling_note = ("none: marker data are used with the model as sized (give a static "
+                            "trial to scale)")
+        else:
+            if kind == "markers":
+                static = _static_trial(static)
+                # The static trial may hold markers the clip lacks (epicondyles).
+                measured_map = mp.resolve(model, static.names, source=static.source)
+                measured = np.array(static.select(list(measured_map.source_names)).positions)
+                measured = measured @ R_up.T
+                model_points = default_target_points(model, measured_map.ik_targets)
+                scaling_note = f"static trial {static.source}"
+            else:
+                measured_map, measured, model_points = resolved, positions, default_points
+                scaling_note = "source bone lengths"
+            measurements = _measure(measured_map, measured, model_points)
+            factors = factors_from_measurements(measurements)
+    if factors:
+        model = scale_model(model, factors, total_mass=total_mass)
+    elif total_mass is not None:
+        model = scale_model(model, {}, total_mass=total_mass, muscles=False)
+
+    targets = _targets_on(model, resolved, factors)
+    locked = dict(resolved.locked)
+    locked.update(prescribed or {})
+    ik = InverseKinematics(model, targets, prescribed=locked)
+    registered = [i for i, t in enumerate(resolved.targets) if t.register]
+    locals_ = ik.default_locals
+    warm = ik.solve_frames(time, positions, settings=settings, tolerance=1e-4, max_iterations=8)
+    for _ in range(REGISTRATION_ROUNDS if registered else 0):
+        # Registration from the frame-by-frame solution: the whole-clip solve
+        # below then starts from it with the registered locations.
+        locals_ = _register(ik, warm.q, positions, locals_, registered)
+        warm = ik.solve_frames(time, positions, settings=settings, locals_=locals_,
+                               tolerance=1e-4, max_iterations=8, initial=warm.q[0])
+    result = ik.solve(time, positions, settings=settings, locals_=locals_, warm_start=warm.q)
+    iterations = result.report.iterations
+    seconds = result.report.seconds + warm.report.seconds
+
+    rep = result.report
+    report = {
+        "source": label,
+        "mapping": mp.label,
+        "frames": rep.frames,
+        "time": [float(time[0]), float(time[-1])],
+        "marker_rms_m": rep.rms_m,
+        "marker_max_m": rep.max_m,
+        "worst_frame_rms_m": rep.worst_frame_rms_m,
+        "good": rep.good,
+        "per_target": {k: {"rms_m": v.rms_m, "max_m": v.max_m, "frames": v.frames}
+                       for k, v in rep.per_target.items()},
+        "scale_factors": {b: [float(x) for x in f] for b, f in factors.items()},
+        "scaling": scaling_note,
+        "measurements": {m.name: m.factor for m in measurements},
+        "total_mass_kg": model.total_mass,
+        "up": up_label,
+        "registered": {resolved.targets[i].source: [float(v) for v in locals_[3 * i:3 * i + 3]]
+                       for i in registered},
+        "skipped_targets": list(resolved.skipped),
+        "locked": {k: float(v) for k, v in locked.items()},
+        "iterations": iterations,
+        "seconds": seconds,
+        "converged": rep.converged,
+    }
+    table = replace(result.coordinates, source=label, name=f"ocp motion import {mp.name}")
+    return Retargeting(model, table, report, resolved, R_up, label)
+
+
+# --------------------------------------------------------------------------- back to BVH
+def euler_angles(order: str, R: np.ndarray, near: np.ndarray | None = None) -> np.ndarray:
+    """Angles (radians, shape (..., 3)) with ``euler_matrix(order, a) == R``
+    for a body-fixed sequence of three different axes.  Of the two solutions
+    (and their 2π shifts) the one closest to ``near`` is returned."""
+    i, j, k = (_AXES[c] for c in order)
+    if len({i, j, k}) != 3:
+        raise ValueError(f"rotation order {order!r} must name three different axes")
+    sign = 1.0 if (i, j, k) in ((0, 1, 2), (1, 2, 0), (2, 0, 1)) else -1.0
+    R = np.asarray(R, float)
+    b = np.arcsin(np.clip(sign * R[..., i, k], -1.0, 1.0))
+    a = np.arctan2(-sign * R[..., j, k], R[..., k, k])
+    c = np.arctan2(-sign * R[..., i, j], R[..., i, i])
+    first = np.stack([a, b, c], axis=-1)
+    second = np.stack([a + math.pi, math.pi - b, c + math.pi], axis=-1)
+    if near is None:
+        return _wrap(first)
+    near = np.asarray(near, float)
+    s1 = _closest(first, near)
+    s2 = _closest(second, near)
+    pick = (np.abs(s1 - near).sum(axis=-1) <= np.abs(s2 - near).sum(axis=-1))[..., None]
+    return np.where(pick, s1, s2)
+
+
+def _wrap(a: np.ndarray) -> np.ndarray:
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+def _closest(a: np.ndarray, near: np.ndarray) -> np.ndarray:
+    return near + _wrap(a - near)
+
+
+def _orthonormal(R: np.ndarray) -> np.ndarray:
+    u, _, vt = np.linalg.svd(R)
+    return u @ vt
+
+
+def _sample(values: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """values (n, ...) at fractional frame indices x (linear)."""
+    n = values.shape[0]
+    x = np.clip(x, 0, n - 1)
+    lo = np.floor(x).astype(int)
+    hi = np.minimum(lo + 1, n - 1)
+    w = (x - lo).reshape((-1,) + (1,) * (values.ndim - 1))
+    return (1 - w) * values[lo] + w * values[hi]
+
+
+def apply_to_source(source_motion: SkeletonMotion | str | os.PathLike,
+                    converted: CoordinateTable, mapping: Retargeting | MotionMapping | str, *,
+                    model: Model | None = None,
+                    reference: CoordinateTable | None = None) -> SkeletonMotion:
+    """Write ``converted`` (model coordinates) onto the source BVH skeleton.
+
+    ``mapping`` is the :class:`Retargeting` that produced the reference
+    motion (it carries the sized model, the reference coordinates, the mapping
+    and the up rotation); with a plain mapping, give ``model`` (sized) and
+    ``reference`` (the unconverted retargeted coordinates) too.  Returns a
+    :class:`SkeletonMotion` over the converted motion's duration, at the
+    source's frame rate, ready for :func:`ocp.motion.bvh.write_bvh`.
+    """
+    if isinstance(source_motion, (str, os.PathLike)):
+        from .bvh import read_bvh
+        source_motion = read_bvh(source_motion)
+    if not isinstance(source_motion, SkeletonMotion) or source_motion.skeleton.format != "bvh":
+        raise MotionError("writing back needs the source BVH motion",
+                          source=getattr(source_motion, "source", None))
+    if isinstance(mapping, Retargeting):
+        model = mapping.model if model is None else model
+        reference = mapping.coordinates if reference is None else reference
+        resolved = mapping.mapping
+        R_up = mapping.up_rotation
+    else:
+        if model is None or reference is None:
+            raise MotionError("apply_to_source with a plain mapping needs model= (the sized "
+                              "model) and reference= (the retargeted coordinates)")
+        mp = load_mapping(mapping)
+        resolved = mp.resolve(model, source_point_names(source_motion),
+                              source=source_motion.source)
+        positions = source_points(source_motion, resolved.source_names)
+        R_up, _ = _up_rotation(mp, model, positions,
+                               default_target_points(model, resolved.ik_targets))
+    if not resolved.segments:
+        raise MotionError("the mapping ties no source joint to a model body (segments); "
+                          "nothing can be written back", source=resolved.mapping.label)
+    sk = source_motion.skeleton
+    for name, _ in resolved.segments:
+        j = sk.joint(name)
+        if len(j.rotation_order) != 3:
+            raise MotionError(f"joint {name} has {len(j.rotation_order)} rotation channels; "
+                              "writing back needs 3", source=source_motion.source)
+
+    rot = rotational_coordinates(model)
+    ref = reference.to_radians(rot)
+    conv = converted.to_radians(rot)
+    for table in (ref, conv):
+        table.select(list(model.independent_coordinates)).check_finite()
+    dt = source_motion.frame_time
+    t_ref = ref.time
+    # Output frames: the converted duration at the source's frame rate.
+    n_out = int(round((conv.time[-1] - conv.time[0]) / dt)) + 1 if conv.n_frames > 1 else 1
+    t_out = conv.time[0] + dt * np.arange(n_out)
+    phase = (t_out - conv.time[0]) / (conv.time[-1] - conv.time[0]) if conv.n_frames > 1 \
+        else np.zeros(1)
+    t_ref_out = t_ref[0] + phase * (t_ref[-1] - t_ref[0])
+    x_src = t_ref_out / dt                               # fractional source frame
+    x_ref = np.interp(t_ref_out, t_ref, np.arange(t_ref.size))
+    x_conv = np.interp(t_out, conv.time, np.arange(conv.n_frames))
+
+    Q_ref = _sample(independent_table(model, ref), x_ref)
+    Q_new = _sample(independent_table(model, conv), x_conv)
+    poses = ModelPoses(model)
+    P_ref, P_new = poses(Q_ref), poses(Q_new)
+    Rt = R_up.T
+
+    frames_src = _sample(np.asarray(source_motion.frames), x_src)
+    R_world = _sample(np.asarray(source_motion.joint_rotations()), x_src)
+    R_world = np.stack([_orthonormal(R) for R in R_world.reshape(-1, 3, 3)]).reshape(R_world.shape)
+    p_world = _sample(np.asarray(source_motion.joint_positions()), x_src)
+
+    driven = {name: body for name, body in resolved.segments}
+    order = list(sk.names)
+    top = min((sk.index(n) for n in driven), key=lambda i: _depth(sk, i))
+    out = frames_src.copy()
+    new_R = np.zeros_like(R_world)
+    new_p = np.zeros_like(p_world)
+    for i, j in enumerate(sk.joints):
+        sl = sk.channel_slices[i]
+        parent = sk.parent_indices[i]
+        name = order[i]
+        if name in driven:
+            body = driven[name]
+            B_ref = Rt @ P_ref[body][0]
+            B_new = Rt @ P_new[body][0]
+            offset = np.einsum("nji,njk->nik", B_ref, R_world[:, i])
+            Rw = B_new @ offset
+            if parent < 0:
+                local = Rw
+            else:
+                local = np.einsum("nji,njk->nik", new_R[:, parent], Rw)
+            chans = list(j.channels)
+            rot_idx = [chans.index(c + "rotation") for c in j.rotation_order]
+            near = np.radians(out[:, sl][:, rot_idx])
+            angles = euler_angles(j.rotation_order, local, near)
+            block = out[:, sl].copy()
+            block[:, rot_idx] = np.degrees(angles)
+            if i == top:
+                o_ref = P_ref[body][1] @ R_up
+                o_new = P_new[body][1] @ R_up
+                d = np.einsum("nji,nj->ni", B_ref, p_world[:, i] - o_ref)
+                p_new = o_new + np.einsum("nij,nj->ni", B_new, d)
+                if parent < 0:
+                    local_t = p_new
+                else:
+                    local_t = np.einsum("nji,nj->ni", new_R[:, parent], p_new - new_p[:, parent])
+                for axis, c in enumerate(POSITION_CHANNELS):
+                    if c in chans:
+                        block[:, chans.index(c)] = local_t[:, axis]
+            out[:, sl] = block
+        # forward kinematics of the new frame values, for the children
+        values = out[:, sl]
+        local_t = np.broadcast_to(np.asarray(j.offset, float), (n_out, 3)).copy()
+        angle = {ax: np.zeros(n_out) for ax in "XYZ"}
+        for k, ch in enumerate(j.channels):
+            if ch in POSITION_CHANNELS:
+                local_t[:, "XYZ".index(ch[0])] = values[:, k]
+            else:
+                angle[ch[0]] = values[:, k]
+        seq = np.radians(np.stack([angle[a] for a in j.rotation_order], axis=-1)) \
+            if j.rotation_order else np.zeros((n_out, 0))
+        local_R = np.asarray(j.pre_rotation, float) @ euler_matrix(j.rotation_order, seq)
+        if parent < 0:
+            new_R[:, i], new_p[:, i] = local_R, local_t
+        else:
+            new_R[:, i] = new_R[:, parent] @ local_R
+            new_p[:, i] = new_p[:, parent] + np.einsum("nij,nj->ni", new_R[:, parent], local_t)
+    notes = (f"written back by ocp from {resolved.mapping.label}; driven joints: "
+             + ", ".join(driven),)
+    return SkeletonMotion(sk, out, dt, source_motion.source, notes)
+
+
+def _depth(sk, i: int) -> int:
+    d = 0
+    while sk.parent_indices[i] >= 0:
+        i = sk.parent_indices[i]
+        d += 1
+    return d

@@ -1,0 +1,60 @@
+"""The NLP's hand-assembled exact derivatives equal CasADi's own AD."""
+import dataclasses
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from ocp.convert.options import ContactOptions, ConversionOptions
+from ocp.convert.problem import ContactPhase, ConversionProblem
+from ocp.convert.transcription import BSplineCollocation
+from ocp.model.functions import Linear
+from ocp.model.types import (ContactPoint, CoordinateActuator, GeometryPath, Muscle, PathPoint)
+from ocp.motion.bspline import fit_trajectory
+
+from .models import spatial_chain
+
+
+def small_problem(footprints="fixed", objective="tracking"):
+    model = spatial_chain()
+    muscle = Muscle("m1", "Thelen2003Muscle", 800.0, 0.1, 0.25, 0.1, 10.0,
+                    GeometryPath((PathPoint("o", "pelvis", (0.02, -0.05, 0.05)),
+                                  PathPoint("i", "shank", (0.03, -0.05, 0.0)))))
+    model = dataclasses.replace(
+        model, muscles=(muscle,),
+        actuators=(CoordinateActuator("ah", "h2", 50.0, -1.0, 1.0),),
+        contact_points=(ContactPoint("heel", "shank", (0.0, -0.4, 0.02)),
+                        ContactPoint("toe", "shank", (0.1, -0.4, -0.02))))
+    t = np.linspace(0, 0.6, 31)
+    q = 0.2 * np.sin(np.outer(t, np.arange(1, 11)) * 2.0) + 0.05
+    cap = fit_trajectory(t, q, model.independent_coordinates, n_spans=4)
+    opts = ConversionOptions(objective=objective, contact=ContactOptions(footprints=footprints))
+    phases = (ContactPhase("heel", 0.0, 0.6, (0.1, 0.0, 0.05)), ContactPhase("toe", 0.3, 1.0, (0.2, 0.0, 0.0)))
+    return BSplineCollocation(ConversionProblem(model, cap, contacts=phases, options=opts))
+
+
+@pytest.mark.parametrize("footprints, objective", [("fixed", "tracking"), ("free", "paper")])
+def test_custom_derivatives_match_automatic(footprints, objective):
+    tr = small_problem(footprints, objective)
+    nlp = tr.nlp
+    x, p, f, g = nlp["x"], nlp["p"], nlp["f"], nlp["g"]
+    lam_f = ca.MX.sym("lf")
+    lam_g = ca.MX.sym("lg", g.numel())
+    auto = ca.Function("auto", [x, p, lam_f, lam_g],
+                       [ca.gradient(f, x), ca.jacobian(g, x),
+                        ca.hessian(lam_f * f + ca.dot(lam_g, g), x)[0]])
+    d = nlp["derivatives"]
+    rng = np.random.default_rng(3)
+    for _ in range(2):
+        xv = tr.initial_guess() + 0.05 * rng.standard_normal(tr.layout.n)
+        xv[tr.layout.slices["T"][0]] = 1.1
+        pv = tr.parameters() + 0.01 * rng.standard_normal(len(tr.parameters()))
+        lf = 0.7
+        lg = rng.standard_normal(g.numel())
+        gf, Jg, H = (np.asarray(ca.densify(v)) for v in auto(xv, pv, lf, lg))
+        gf2 = np.asarray(d["grad_f"](xv, pv)[1]).ravel()
+        Jg2 = np.asarray(ca.densify(d["jac_g"](xv, pv)[1]))
+        H2 = np.asarray(ca.densify(d["hess_lag"](xv, pv, lf, lg)))
+        assert np.allclose(gf2, gf.ravel(), rtol=1e-9, atol=1e-9)
+        assert np.allclose(Jg2, Jg, rtol=1e-9, atol=1e-9)
+        assert np.allclose(np.triu(H2), np.triu(H), rtol=1e-8, atol=1e-8)

@@ -74,7 +74,7 @@ class BfgsSolver:
         P_scale = ca.MX.sym("scale", L.nm)
         P_ext = ca.MX.sym("ext", 9 * tr.physics.ne, tr.N)
         T = tr.T_capture * ca.exp(logT)
-        B0, B1, B2 = (ca.DM(tr.basis.matrix(tr.s, d)) for d in (0, 1, 2))
+        B0, B1, B2 = (ca.sparsify(ca.DM(tr.basis.matrix(tr.s, d)), 1e-14) for d in (0, 1, 2))
         Q = ca.mtimes(C.T, B0.T)
         Qd = ca.mtimes(C.T, B1.T) / T
         Qdd = ca.mtimes(C.T, B2.T) / T**2

@@ -50,28 +50,46 @@ class IpoptSolver:
             "sb": "yes",
         }
         opts = {"ipopt": ipopt, "print_time": False, "error_on_fail": False}
+        opts.update(nlp["derivatives"])
         if o.jit:
             opts.update({"jit": True, "compiler": "shell",
                          "jit_options": {"flags": ["-O1"], "verbose": False}})
-        self.solver = ca.nlpsol("conversion", "ipopt",
-                                {"x": nlp["x"], "p": nlp["p"], "f": nlp["f"], "g": nlp["g"]}, opts)
+        problem = {"x": nlp["x"], "p": nlp["p"], "f": nlp["f"], "g": nlp["g"]}
+        self.solver = ca.nlpsol("conversion", "ipopt", problem, opts)
+        # Warm starts keep the point and its multipliers: a small barrier
+        # parameter and tiny bound pushes, so IPOPT does not first push a
+        # good solution back into the interior.
+        warm = dict(opts, ipopt=dict(ipopt, warm_start_init_point="yes", mu_init=1e-5,
+                                     warm_start_bound_push=1e-9, warm_start_bound_frac=1e-9,
+                                     warm_start_slack_bound_push=1e-9,
+                                     warm_start_slack_bound_frac=1e-9,
+                                     warm_start_mult_bound_push=1e-9))
+        self.warm_solver = ca.nlpsol("conversion_warm", "ipopt", problem, warm)
         self.build_s = time.perf_counter() - t0
 
     def solve(self, *, fix_motion: bool = False, scale=None, ext=None,
               warm: WarmStart | None = None, mode: str | None = None) -> Solution:
         tr = self.tr
         lbx, ubx = tr.bounds(fix_motion=fix_motion)
+        lbg, ubg = tr.nlp["lbg"].copy(), tr.nlp["ubg"].copy()
+        if fix_motion and tr.n_footprint_rows:
+            # With the motion fixed the footprints are data, not constraints.
+            k0 = tr.nlp["n_pointwise_rows"]
+            lbg[k0:k0 + tr.n_footprint_rows] = -np.inf
+            ubg[k0:k0 + tr.n_footprint_rows] = np.inf
         x0 = tr.initial_guess() if warm is None else np.asarray(warm.x, float)
         x0 = np.clip(x0, lbx, ubx)
         p = tr.parameters(scale, ext)
-        args = dict(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=tr.nlp["lbg"], ubg=tr.nlp["ubg"])
+        args = dict(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        solver = self.solver
         if warm is not None and warm.lam_x is not None:
             args["lam_x0"] = warm.lam_x
             args["lam_g0"] = warm.lam_g
+            solver = self.warm_solver
         t0 = time.perf_counter()
-        out = self.solver(**args)
+        out = solver(**args)
         wall = time.perf_counter() - t0
-        st = self.solver.stats()
+        st = solver.stats()
         status = str(st.get("return_status", "unknown"))
         stats = {
             "solve_wall_s": wall,

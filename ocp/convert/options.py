@@ -19,14 +19,24 @@ class Weights:
     tracking: ∫‖q − q_capture‖² ds, angles in rad, translations in m / 0.1 m.
     effort: ∫ mean activation² ds — resolves muscle redundancy.
     actuator: ∫ mean (coordinate actuator control)² ds.
+    contact: ∫ mean (ground reaction / body weight)² ds over the contact
+        points — picks one distribution of the ground reaction among the
+        points of a foot (otherwise free, which leaves the NLP singular).
+    footprint: ∫ (drift of contact points in contact from their footprints
+        / 1 cm)² ds, between the points where footprints are hard constraints.
+    duration: (T / T_capture − 1)² — keeps the duration near the captured one
+        unless feasibility needs otherwise (tracking objective only).
     """
-    residual: float = 1.0e4
+    residual: float = 1.0e6
     tracking: float = 1.0
     effort: float = 1.0e-3
     actuator: float = 1.0e-3
+    contact: float = 1.0e-3
+    footprint: float = 10.0
+    duration: float = 1.0
 
     def __post_init__(self):
-        for name in ("residual", "tracking", "effort", "actuator"):
+        for name in ("residual", "tracking", "effort", "actuator", "contact", "footprint", "duration"):
             if getattr(self, name) < 0:
                 raise ValueError(f"weight '{name}' must be ≥ 0")
 
@@ -35,18 +45,22 @@ class Weights:
 class TranscriptionOptions:
     """How the motion becomes finite-dimensional.
 
-    n_spans: B-spline spans of every coordinate (None: as many as the capture
-        fit needed). points_per_span: Gauss–Legendre collocation points per
-        span. duration_bounds: the duration T may vary within these factors
+    n_spans: B-spline spans of every coordinate (None: duration divided by
+        knot_spacing_s, at least 4). points_per_span: Gauss–Legendre
+        collocation points per span. duration_bounds: the duration T may vary within these factors
         of the captured duration (equal factors fix T).
     """
     n_spans: int | None = None
+    knot_spacing_s: float = 0.08
     points_per_span: int = 2
     duration_bounds: tuple[float, float] = (0.8, 1.25)
+    muscle_paths: Literal["polynomial", "geometric"] = "polynomial"
 
     def __post_init__(self):
         if self.n_spans is not None and self.n_spans < 1:
             raise ValueError("n_spans must be ≥ 1")
+        if self.knot_spacing_s <= 0:
+            raise ValueError("knot_spacing_s must be > 0")
         if not 1 <= self.points_per_span <= 6:
             raise ValueError("points_per_span must be between 1 and 6")
         lo, hi = self.duration_bounds

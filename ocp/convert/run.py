@@ -26,8 +26,14 @@ from .problem import ContactPhase, ConversionProblem
 from .solution import Solution
 
 
-def capture_from_samples(model: Model, times, q, *, n_spans=None):
+def capture_from_samples(model: Model, times, q, *, n_spans=None,
+                         transcription: TranscriptionOptions | None = None):
+    """The capture as a B-spline; with ``transcription`` given, on the very
+    basis the conversion will use (so its refit is exact)."""
     rot = [model.coordinate(c).motion_type == "rotational" for c in model.independent_coordinates]
+    if n_spans is None and transcription is not None:
+        duration = float(times[-1] - times[0])
+        n_spans = transcription.n_spans or max(4, int(round(duration / transcription.knot_spacing_s)))
     return fit_trajectory(times, q, model.independent_coordinates, rotational=rot, n_spans=n_spans)
 
 
@@ -87,10 +93,21 @@ def solve_problem(problem: ConversionProblem, *, initialize: str = "inverse"):
     solver = IpoptSolver(tr)
     warm = None
     if initialize == "inverse":
+        # The capture's own muscle forces and ground reactions (kinematics
+        # held) start the full problem, multipliers included; the motion's
+        # bound multipliers belong to the fixed problem and are dropped.
         first = solver.solve(fix_motion=True)
-        warm = WarmStart(first.warm.x)
+        lam_x = first.warm.lam_x.copy()
+        for block in ("C", "T"):
+            lam_x[tr.layout.slices[block][0]] = 0.0
+        warm = WarmStart(first.warm.x, lam_x, first.warm.lam_g)
     sol = solver.solve(warm=warm)
     sol.stats["build_s"] = solver.build_s
+    if initialize == "inverse":
+        sol.stats["initial_inverse"] = {"status": first.status, "iterations": first.iterations,
+                                        "solve_wall_s": first.stats["solve_wall_s"],
+                                        "tau_ext_rms": first.metrics()["tau_ext_rms"],
+                                        "balance_residual_rms": first.metrics()["balance_residual_rms"]}
     return sol, tr
 
 
@@ -137,4 +154,50 @@ def run_inverse(model: Model, table: CoordinateTable, *, out, external_loads=Non
     if not sol.converged:
         raise SolveError(f"inverse solve did not converge (IPOPT: {sol.status}); the last iterate "
                          f"is kept in {out}", source=str(table.source))
+    return metrics
+
+
+def load_capture(model: Model, motion: str, *, t0=None, t1=None):
+    """A motion argument — a built-in name or a coordinate file — as
+    (times, q, contact phases (normalised), notes, label)."""
+    from ..motion.builtin import RECIPES, make_motion
+    if motion in RECIPES:
+        mo = make_motion(motion, model)
+        phases = tuple(ContactPhase(c.point, c.start, c.end, c.footprint) for c in mo.contacts)
+        return mo.times, mo.q, phases, [f"built-in motion '{motion}': {mo.description}"], motion
+    path = Path(motion)
+    if not path.exists():
+        raise OcpError(f"no such motion file, and not a built-in motion ({', '.join(RECIPES)})",
+                       source=motion)
+    from ..motion.contacts import detect_contact_phases
+    from ..motion.coordinates import model_coordinates
+    from ..motion.sto import read_sto
+    if path.suffix.lower() not in (".mot", ".sto"):
+        raise OcpError("conversion needs model coordinates (.mot/.sto); import markers or skeletons "
+                       "first with 'ocp motion import'", source=motion)
+    table = read_sto(path)
+    times, q, notes = model_coordinates(table, model, t0=t0, t1=t1)
+    detected = detect_contact_phases(model, times, q)
+    T = float(times[-1] - times[0])
+    phases = phases_from_detected(detected, float(times[0]), T)
+    notes.append(f"detected {len(phases)} contact phases")
+    return times, q, phases, notes, path.stem
+
+
+def run_convert(model: Model, motion: str, *, out, options: ConversionOptions | None = None,
+                overwrite: bool = False, springs=(), gravity=None, t0=None, t1=None,
+                name: str | None = None) -> dict:
+    out = prepare_output_dir(out, overwrite=overwrite)
+    wall0 = time.perf_counter()
+    times, q, phases, notes, label = load_capture(model, motion, t0=t0, t1=t1)
+    opts = options or ConversionOptions()
+    cap = capture_from_samples(model, times, q, transcription=opts.transcription)
+    problem = ConversionProblem(model, cap, contacts=phases, springs=tuple(springs), gravity=gravity,
+                                options=opts, name=name or label)
+    sol, tr = solve_problem(problem)
+    wall = time.perf_counter() - wall0
+    metrics = write_result(out, sol, problem, {"notes": notes, "wall_total_s": wall, "motion": motion})
+    if not sol.converged:
+        raise SolveError(f"conversion did not converge ({sol.solver}: {sol.status}); the last "
+                         f"iterate is kept in {out} and marked converged: false", source=motion)
     return metrics

@@ -26,6 +26,7 @@ See docs/conversion.md for the objective and its weights.
 """
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -40,6 +41,10 @@ from .pointwise import PointPhysics
 from .problem import ConversionProblem
 
 
+FOOTPRINT_UNIT_M = 0.01  # footprint drift is penalised per (cm)²
+THREADS = max(1, min(2, os.cpu_count() or 1))
+
+
 def body_scales(model, sk: Skeleton) -> tuple[float, float]:
     """(body weight in N, body height in m) used to scale forces and torques.
 
@@ -52,7 +57,7 @@ def body_scales(model, sk: Skeleton) -> tuple[float, float]:
     poses = sk.body_poses(ca.DM(q0))
     com = np.asarray(ca.evalf(sk.center_of_mass(poses))).ravel()
     if model.contact_points:
-        low = min(float(np.asarray(ca.evalf(sk.point_position(poses, c.body, c.location)))[1])
+        low = min(float(np.asarray(ca.evalf(sk.point_position(poses, c.body, c.location))).ravel()[1])
                   for c in model.contact_points)
         height = max((com[1] - low) / 0.55, 0.5)
     else:
@@ -114,7 +119,7 @@ class BSplineCollocation:
         self.model = problem.model
         self.sk = Skeleton(self.model)
         cap = problem.capture
-        self.basis = BSplineBasis(opts.n_spans or cap.basis.n_spans)
+        self.basis = BSplineBasis(opts.n_spans or max(4, int(round(cap.duration / opts.knot_spacing_s))))
         if points is None:
             self.s, self.w = self.basis.collocation(opts.points_per_span)
         else:
@@ -134,7 +139,14 @@ class BSplineCollocation:
             self.active[on, k] = True
             self.footprint[on, k] = ph.footprint
             self.phase_of[on, k] = p
-        self.physics = PointPhysics(self.model, self.sk, self.contact_points, problem.springs,
+        self.path_fit = None
+        physics_model = self.model
+        if opts.muscle_paths == "polynomial" and any(m.path.kind == "geometry" for m in self.model.muscles):
+            from ..physics.path_fit import fit_for_motion
+            t = cap.t0 + np.linspace(0.0, cap.duration, 101)
+            self.path_fit = fit_for_motion(self.model, cap.q(t))
+            physics_model = self.path_fit.apply(self.model)
+        self.physics = PointPhysics(physics_model, self.sk, self.contact_points, problem.springs,
                                     problem.gravity_vector, external_bodies)
         self.weight, self.height = body_scales(self.model, self.sk)
         rot = np.array([self.model.coordinate(c).motion_type != "translational" for c in self.sk.coordinates])
@@ -155,9 +167,24 @@ class BSplineCollocation:
         B = self.basis.matrix(s_fine)
         return np.linalg.lstsq(B, cap.q(cap.t0 + s_fine * cap.duration), rcond=None)[0]
 
+    @cached_property
+    def footprint_point(self) -> np.ndarray:
+        """Collocation points where footprints are hard constraints: one per
+        span (its middle Gauss point).  Pinning a foot at every point would
+        over-determine the spline coefficients of the legs in double support
+        (12 constraints per point against ~20 coordinates × 4 local
+        coefficients shared by neighbouring points), which breaks IPOPT's
+        constraint qualification; in between, a stiff penalty keeps the foot
+        still (``weights.footprint``)."""
+        per = self.problem.options.transcription.points_per_span
+        if len(self.s) != self.basis.n_spans * per:  # uniform sampling (inverse mode)
+            return np.ones(self.N, bool)
+        return (np.arange(self.N) % per) == per // 2
+
     def _footprint_rows(self) -> list[tuple[int, int, int]]:
         """(point j, contact k, axis) triples constrained to the footprint:
-        an independent subset at the capture pose (pivoted QR)."""
+        an independent subset at the capture pose (pivoted QR), at the
+        points of :attr:`footprint_point`."""
         rows: list[tuple[int, int, int]] = []
         if not self.contact_points:
             return rows
@@ -169,6 +196,8 @@ class BSplineCollocation:
         jac = ca.Function("jc", [q_sym], [ca.jacobian(pos, q_sym)])
         cache: dict[tuple, list[tuple[int, int]]] = {}
         for j in range(self.N):
+            if not self.footprint_point[j]:
+                continue
             ks = tuple(np.flatnonzero(self.active[j]))
             if not ks:
                 continue
@@ -185,81 +214,189 @@ class BSplineCollocation:
         return rows
 
     # ------------------------------------------------------------------ the NLP
+    @property
+    def ny(self) -> int:
+        """Size of one point's local vector y = (q, q̇, q̈, a, u, e, λ, T)."""
+        L = self.layout
+        return 3 * L.nq + L.nm + L.na + L.nq + 3 * L.nc + 1
+
+    @cached_property
+    def pointwise(self) -> dict[str, ca.Function]:
+        """One point's constraints g, objective density φ and their exact
+        first and second derivatives, as SX Functions of the local vector y.
+
+        Building the Hessian of one point symbolically (and mapping it) is
+        what makes exact Hessians affordable: the NLP's Hessian is assembled
+        from these blocks by the chain rule (see :attr:`nlp`)."""
+        L = self.layout
+        nq, nm, na, nc, ne = L.nq, L.nm, L.na, L.nc, self.physics.ne
+        y = ca.SX.sym("y", self.ny)
+        k = 0
+
+        def take(n):
+            nonlocal k
+            out = y[k:k + n]
+            k += n
+            return out
+
+        q, qd, qdd, a, u, e, lam, Tf = (take(n) for n in (nq, nq, nq, nm, na, nq, 3 * nc, 1))
+        scale, ext, qcap, w, fp, fp_on = (ca.SX.sym(n, m) for n, m in (
+            ("scale", nm), ("ext", 9 * ne), ("qcap", nq), ("w", 1), ("fp", 3 * nc), ("fp_on", nc)))
+        pp = ca.vertcat(scale, ext, qcap, w, fp, fp_on)
+        tau_s = ca.DM(self.tau_scale)
+        res, _, cp = self.physics.function(q, qd, qdd, a, u, e * tau_s, lam * self.weight, ext, scale)
+        g = ca.vertcat(res / tau_s, cp)
+        wts = self.problem.options.weights
+        J_res = Tf * ca.sumsqr(e)
+        J_contact = wts.contact * ca.sumsqr(lam) / max(nc, 1)
+        drift = sum(fp_on[k] * ca.sumsqr(cp[3 * k:3 * k + 3] - fp[3 * k:3 * k + 3]) for k in range(nc)) \
+            if nc else 0.0
+        J_fp = wts.footprint * drift / FOOTPRINT_UNIT_M ** 2
+        if self.problem.options.objective == "paper":
+            phi = w * (J_res + J_contact + J_fp)
+        else:
+            # Σ w = 1, so the duration term adds up to weights.duration·(T/T_capture − 1)².
+            phi = w * (wts.residual * J_res
+                       + wts.tracking * ca.sumsqr((q - qcap) / ca.DM(self.q_scale))
+                       + wts.effort * ca.sumsqr(a) / max(nm, 1)
+                       + wts.actuator * ca.sumsqr(u) / max(na, 1) + J_contact + J_fp
+                       + wts.duration * (Tf - 1.0) ** 2)
+        sf = ca.SX.sym("sigma_f")
+        mu = ca.SX.sym("mu", g.numel())
+        lag = sf * phi + ca.dot(mu, g)
+        hess, grad = ca.hessian(lag, y)
+        return {
+            "F": ca.Function("point_F", [y, pp], [g, phi]),
+            "J": ca.Function("point_J", [y, pp], [ca.jacobian(g, y)]),
+            "grad": ca.Function("point_grad", [y, pp], [ca.gradient(phi, y)]),
+            "H": ca.Function("point_H", [y, pp, sf, mu], [hess, grad]),
+            "n_pp": pp.numel(), "n_g": g.numel(),
+        }
+
+    def _map(self, fn: ca.Function) -> ca.Function:
+        """Map a pointwise function over the points, on THREADS threads (the
+        expensive derivative blocks are independent per point)."""
+        if THREADS > 1 and self.N >= 2 * THREADS:
+            return fn.map(self.N, "thread", THREADS)
+        return fn.map(self.N)
+
+    def _local_vectors(self, x: ca.MX, p: ca.MX):
+        """Y (ny × N) and PP (n_pp × N) as expressions of the NLP's x and p."""
+        L = self.layout
+        parts = {name: ca.reshape(x[sl], *shape) for name, (sl, shape) in L.slices.items()}
+        C, Tf = parts["C"], parts["T"]
+        T = self.T_capture * Tf
+        B0, B1, B2 = (ca.sparsify(ca.DM(self.basis.matrix(self.s, d)), 1e-14) for d in (0, 1, 2))
+        Y = ca.vertcat(ca.mtimes(C.T, B0.T), ca.mtimes(C.T, B1.T) / T, ca.mtimes(C.T, B2.T) / T ** 2,
+                       parts["a"], parts["u"], parts["e"], parts["lam"], ca.repmat(Tf, 1, self.N))
+        nm, ne = L.nm, self.physics.ne
+        scale = p[:nm]
+        qcap = ca.reshape(p[nm:nm + L.nq * self.N], L.nq, self.N)
+        ext = ca.reshape(p[nm + L.nq * self.N:], 9 * ne, self.N)
+        fixed = self.problem.options.contact.footprints == "fixed"
+        fp = self.footprint.reshape(self.N, 3 * L.nc).T if L.nc else np.zeros((0, self.N))
+        fp_on = self.active.T.astype(float) if (L.nc and fixed) else np.zeros((L.nc, self.N))
+        PP = ca.vertcat(ca.repmat(scale, 1, self.N), ext, qcap, ca.DM(self.w).T, ca.DM(fp), ca.DM(fp_on))
+        return Y, PP, parts
+
     @cached_property
     def nlp(self) -> dict:
         L = self.layout
+        N, ny = self.N, self.ny
+        pw = self.pointwise
+        ng = pw["n_g"]
         x = ca.MX.sym("x", L.n)
-        parts = {name: ca.reshape(x[sl], *shape) for name, (sl, shape) in L.slices.items()}
-        scale = ca.MX.sym("scale", L.nm)
-        qcap = ca.MX.sym("qcap", L.nq, self.N)
-        ext = ca.MX.sym("ext", 9 * self.physics.ne, self.N)
-        p = ca.vertcat(scale, ca.vec(qcap), ca.vec(ext))
-        C, Tf = parts["C"], parts["T"]
-        T = self.T_capture * Tf
-        B0, B1, B2 = (ca.DM(self.basis.matrix(self.s, d)) for d in (0, 1, 2))
-        Q = ca.mtimes(C.T, B0.T)
-        Qd = ca.mtimes(C.T, B1.T) / T
-        Qdd = ca.mtimes(C.T, B2.T) / T**2
-        tau_s = ca.DM(self.tau_scale)
-        E = parts["e"] * ca.repmat(tau_s, 1, self.N)
-        lam = parts["lam"] * self.weight
-        fn = self.physics.function.map(self.N)
-        res, F, CP = fn(Q, Qd, Qdd, parts["a"], parts["u"], E, lam, ext, ca.repmat(scale, 1, self.N))
-        g = [ca.vec(res / ca.repmat(tau_s, 1, self.N))]
-        lbg = [np.zeros(L.nq * self.N)]
-        ubg = [np.zeros(L.nq * self.N)]
-        # Footprints.
+        p = ca.MX.sym("p", L.nm + L.nq * N + 9 * self.physics.ne * N)
+        Y, PP, parts = self._local_vectors(x, p)
+        G, PHI = pw["F"].map(N)(Y, PP)
+        # Rows of the pointwise constraints that enter the NLP: every dynamics
+        # residual, and the footprint rows of the contact positions.
         rows = self._footprint_rows()
         self.footprint_rows = rows
+        sel = [j * ng + i for j in range(N) for i in range(L.nq)]
+        fp_rows = [j * ng + L.nq + 3 * k + ax for j, k, ax in rows]
+        sel_all = sel + fp_rows
+        g_pts = ca.vec(G)[sel_all]
+        lbg = [np.zeros(len(sel))]
+        ubg = [np.zeros(len(sel))]
+        lin = []  # linear rows (footprint variables, friction): differentiated automatically
         if rows:
-            flat = ca.vec(CP)
-            idx = [j * 3 * L.nc + 3 * k + ax for j, k, ax in rows]
-            pos = flat[idx]
             if L.n_fp:
-                fpv = parts["fp"]
-                target = ca.vertcat(*[fpv[ax, self.phase_of[j, k]] if ax != 1 else 0 * fpv[0, 0]
-                                      + self.footprint[j, k, 1] for j, k, ax in rows])
-                g.append(pos - target)
+                target = ca.vertcat(*[parts["fp"][ax, self.phase_of[j, k]] if ax != 1
+                                      else ca.MX(self.footprint[j, k, 1]) for j, k, ax in rows])
+                g_pts = ca.vertcat(g_pts[:len(sel)], g_pts[len(sel):] - target)
                 lbg.append(np.zeros(len(rows)))
                 ubg.append(np.zeros(len(rows)))
             else:
-                g.append(pos)
                 tgt = np.array([self.footprint[j, k, ax] for j, k, ax in rows])
                 lbg.append(tgt)
                 ubg.append(tgt)
-        # Friction pyramid on active contacts: mu*ly ± lx >= 0, mu*ly ± lz >= 0.
-        mu = self.problem.options.contact.friction
-        fr = []
+        self.n_footprint_rows = len(rows)
+        mu_f = self.problem.options.contact.friction
         lam_s = parts["lam"]
-        for j in range(self.N):
+        for j in range(N):
             for k in np.flatnonzero(self.active[j]):
                 ly = lam_s[3 * k + 1, j]
                 for ax in (0, 2):
-                    fr.append(mu * ly + lam_s[3 * k + ax, j])
-                    fr.append(mu * ly - lam_s[3 * k + ax, j])
-        if fr:
-            g.append(ca.vertcat(*fr))
-            lbg.append(np.zeros(len(fr)))
-            ubg.append(np.full(len(fr), np.inf))
-        # Objective.
+                    lin.append(mu_f * ly + lam_s[3 * k + ax, j])
+                    lin.append(mu_f * ly - lam_s[3 * k + ax, j])
+        g_lin = ca.vertcat(*lin) if lin else ca.MX(0, 1)
+        if lin:
+            lbg.append(np.zeros(len(lin)))
+            ubg.append(np.full(len(lin), np.inf))
+        g = ca.vertcat(g_pts, g_lin)
+        f = ca.sum2(PHI)
+        # ---- exact derivatives by the chain rule through y(x)
+        vecY = ca.vec(Y)
+        S = ca.jacobian(vecY, x)                      # sparse, depends on T only
+        JG = self._map(pw["J"])(Y, PP)
+        GPHI = pw["grad"].map(N)(Y, PP)
+        Jblk = ca.diagcat(*ca.horzsplit(JG, ny))
+        jac_pts = ca.mtimes(Jblk, S)[sel_all, :]
+        if rows and L.n_fp:
+            jac_pts = jac_pts - ca.vertcat(ca.MX(len(sel), L.n), ca.jacobian(target, x))
+        jac_g = ca.vertcat(jac_pts, ca.jacobian(g_lin, x)) if lin else jac_pts
+        grad_f = ca.mtimes(S.T, ca.vec(GPHI))
+        lam_f = ca.MX.sym("lam_f")
+        lam_g = ca.MX.sym("lam_g", g.numel())
+        scatter = np.zeros(ng * N, dtype=int)
+        mu_full = ca.MX(ng * N, 1)
+        # Place the multipliers of the selected rows back on their points.
+        P = ca.DM.triplet(sel_all, list(range(len(sel_all))), ca.DM.ones(len(sel_all)), ng * N, len(sel_all))
+        mu_full = ca.mtimes(P, lam_g[:len(sel_all)])
+        HL, GL = self._map(pw["H"])(Y, PP, ca.repmat(lam_f, 1, N), ca.reshape(mu_full, ng, N))
+        Hblk = ca.diagcat(*ca.horzsplit(HL, ny))
+        gl = ca.MX.sym("gl", ny * N)
+        second = ca.Function("second_order", [x, gl], [ca.hessian(ca.dot(gl, vecY), x)[0]])
+        H = ca.mtimes([S.T, Hblk, S]) + second(x, ca.vec(GL))
+        del scatter
+        funcs = {
+            "grad_f": ca.Function("nlp_grad_f", [x, p], [f, grad_f], ["x", "p"], ["f", "grad_f_x"]),
+            "jac_g": ca.Function("nlp_jac_g", [x, p], [g, jac_g], ["x", "p"], ["g", "jac_g_x"]),
+            "hess_lag": ca.Function("nlp_hess_l", [x, p, lam_f, lam_g], [ca.triu(H)],
+                                    ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"]),
+        }
+        # Per-sample quantities for reports.
+        tau_s = ca.DM(self.tau_scale)
+        nq, nm, na, nc = L.nq, L.nm, L.na, L.nc
+        Q, Qd, Qdd = Y[:nq, :], Y[nq:2 * nq, :], Y[2 * nq:3 * nq, :]
+        scale = p[:L.nm]
+        ext = PP[nm:nm + 9 * self.physics.ne, :]
+        res, F, CP = self.physics.function.map(N)(
+            Q, Qd, Qdd, parts["a"], parts["u"], parts["e"] * ca.repmat(tau_s, 1, N),
+            parts["lam"] * self.weight, ext, ca.repmat(scale, 1, N))
         w = ca.DM(self.w).T
-        wts = self.problem.options.weights
-        paper = self.problem.options.objective == "paper"
-        J_res = Tf * ca.mtimes(w, ca.sum1(parts["e"] ** 2).T)
-        dq = (Q - qcap) / ca.repmat(ca.DM(self.q_scale), 1, self.N)
-        J_track = ca.mtimes(w, ca.sum1(dq ** 2).T)
-        J_eff = ca.mtimes(w, ca.sum1(parts["a"] ** 2).T) / max(L.nm, 1)
-        J_act = ca.mtimes(w, ca.sum1(parts["u"] ** 2).T) / max(L.na, 1)
-        if paper:
-            f = J_res
-        else:
-            f = (wts.residual * J_res + wts.tracking * J_track + wts.effort * J_eff
-                 + wts.actuator * J_act)
+        qcap = PP[nm + 9 * self.physics.ne:nm + 9 * self.physics.ne + nq, :]
+        J_res = parts["T"] * ca.mtimes(w, ca.sum1(parts["e"] ** 2).T)
+        J_track = ca.mtimes(w, ca.sum1(((Q - qcap) / ca.repmat(ca.DM(self.q_scale), 1, N)) ** 2).T)
+        J_eff = ca.mtimes(w, ca.sum1(parts["a"] ** 2).T) / max(nm, 1)
+        J_act = ca.mtimes(w, ca.sum1(parts["u"] ** 2).T) / max(na, 1)
+        T = self.T_capture * parts["T"]
         terms = ca.Function("terms", [x, p], [J_res, J_track, J_eff, J_act, T, res, F, CP, Q, Qd, Qdd],
                             ["x", "p"], ["J_res", "J_track", "J_effort", "J_actuator", "T",
                                          "residual", "f", "contact", "q", "qd", "qdd"])
-        return {"x": x, "p": p, "f": f, "g": ca.vertcat(*g),
-                "lbg": np.concatenate(lbg), "ubg": np.concatenate(ubg), "terms": terms}
+        return {"x": x, "p": p, "f": f, "g": g, "lbg": np.concatenate(lbg), "ubg": np.concatenate(ubg),
+                "terms": terms, "derivatives": funcs, "n_pointwise_rows": len(sel)}
 
     # ------------------------------------------------------------------ bounds and guesses
     def bounds(self, *, fix_motion: bool = False) -> tuple[np.ndarray, np.ndarray]:
@@ -273,6 +410,14 @@ class BSplineCollocation:
             if not self.root[i] and np.isfinite(r0) and np.isfinite(r1) and r1 - r0 < 100:
                 lo["C"][:, i] = min(r0, cap[:, i].min())
                 hi["C"][:, i] = max(r1, cap[:, i].max())
+        if self.path_fit is not None:
+            # The fitted paths hold inside the fitted domain only.
+            spanned = {c for f in self.path_fit.fits for c in f.coordinates}
+            for name, (b0, b1) in self.path_fit.bounds.items():
+                if name in spanned and name in self.sk.coordinates:
+                    i = self.sk.index(name)
+                    lo["C"][:, i] = np.maximum(lo["C"][:, i], min(b0, cap[:, i].min()))
+                    hi["C"][:, i] = np.minimum(hi["C"][:, i], max(b1, cap[:, i].max()))
         d0, d1 = self.problem.options.transcription.duration_bounds
         lo["T"][:], hi["T"][:] = d0, d1
         lo["a"][:], hi["a"][:] = 0.0, 1.0

@@ -244,6 +244,8 @@ class MultivariatePolynomial:
         return polynomial_exponents(self.dimension, self.order)
 
     def __call__(self, *x):
+        if any(_is_symbolic(v) for v in x):
+            return self.nested(*x)
         out = 0.0 * x[0]
         for c, e in zip(self.coefficients, self.exponents):
             if c == 0.0:
@@ -254,6 +256,29 @@ class MultivariatePolynomial:
                     term = term * xi ** p
             out = out + term
         return out
+
+    def nested(self, *x):
+        """The same value in nested (multivariate Horner) form: on CasADi
+        symbols a smaller graph, with much smaller derivatives."""
+        terms = {e: c for e, c in zip(self.exponents, self.coefficients) if c != 0.0}
+
+        def rec(terms: dict, k: int):
+            if k == len(x):
+                return sum(terms.values())
+            by_power: dict[int, dict] = {}
+            for e, c in terms.items():
+                by_power.setdefault(e[k], {})[e] = c
+            top = max(by_power)
+            acc = rec(by_power[top], k + 1)
+            for i in range(top - 1, -1, -1):
+                acc = acc * x[k]
+                if i in by_power:
+                    acc = acc + rec(by_power[i], k + 1)
+            return acc
+
+        if not terms:
+            return 0.0 * x[0]
+        return rec(terms, 0) + 0.0 * x[0]
 
 
 FUNCTION_TYPES = {cls.kind: cls for cls in

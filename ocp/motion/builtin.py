@@ -22,19 +22,28 @@ built-in motions need no contact detection.
 """
 from __future__ import annotations
 
+import hashlib
+import json
 from dataclasses import dataclass
 from functools import lru_cache
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
 from scipy.interpolate import CubicSpline
-from scipy.sparse import csc_matrix, identity
 
 from ..errors import MotionError
 from ..model.types import Model
+from ..physics.balance import zmp_on_ground
+from ..physics.dynamics import ground_wrench_expr
 from ..physics.skeleton import Skeleton
+from ..numerics.least_squares import solve_least_squares
+from .bspline import BSplineBasis
 
 RATE_HZ = 100.0
+KNOT_SPACING_S = 0.08
+ZMP_EVERY = 3
+BALANCE_RAMP_S = 0.35
 FOOT_R = ("heel_medial_r", "heel_lateral_r", "first_metatarsal_r", "fifth_metatarsal_r", "toe_tip_r")
 FOOT_L = tuple(n.replace("_r", "_l") for n in FOOT_R)
 HEELS = {"r": FOOT_R[:2], "l": FOOT_L[:2]}
@@ -75,46 +84,48 @@ def _stand(t):
 
 
 _FRONT_KICK = _Recipe(
-    description="standing front kick with the right leg (chamber, snap, retract), left leg in stance",
-    duration=1.3,
+    description="standing front kick with the right leg: weight shift, chamber, snap, retract, "
+                "lower; left leg in stance",
+    duration=1.8,
     keys={
-        "hip_flexion_r": ((0, 0), (0.25, 5), (0.45, 55), (0.62, 75), (0.78, 50), (1.05, 5), (1.3, 0)),
-        "knee_angle_r": ((0, -3), (0.25, -10), (0.45, -95), (0.62, -15), (0.78, -90), (1.05, -15), (1.3, -3)),
-        "ankle_angle_r": ((0, 3), (0.25, 0), (0.45, -15), (0.62, -30), (0.78, -15), (1.05, 0), (1.3, 3)),
-        "hip_flexion_l": ((0, 0), (0.25, 3), (0.62, 8), (1.05, 3), (1.3, 0)),
-        "knee_angle_l": ((0, -3), (0.25, -10), (0.62, -15), (1.05, -10), (1.3, -3)),
-        "ankle_angle_l": ((0, 3), (0.25, 8), (0.62, 10), (1.05, 8), (1.3, 3)),
-        "lumbar_extension": ((0, 0), (0.25, -2), (0.62, -12), (1.05, -2), (1.3, 0)),
-        "hip_adduction_r": _stand(1.3), "hip_adduction_l": _stand(1.3),
-        "hip_rotation_r": _stand(1.3), "hip_rotation_l": _stand(1.3),
-        "subtalar_angle_r": _stand(1.3), "subtalar_angle_l": _stand(1.3),
-        "mtp_angle_r": _stand(1.3), "mtp_angle_l": _stand(1.3),
-        "lumbar_bending": _stand(1.3), "lumbar_rotation": _stand(1.3),
+        "hip_flexion_r": ((0, 0), (0.4, 3), (0.8, 50), (1.0, 58), (1.2, 45), (1.55, 5), (1.8, 0)),
+        "knee_angle_r": ((0, -3), (0.4, -8), (0.8, -90), (1.0, -25), (1.2, -85), (1.55, -12), (1.8, -3)),
+        "ankle_angle_r": ((0, 3), (0.4, 0), (0.8, -10), (1.0, -20), (1.2, -10), (1.55, 0), (1.8, 3)),
+        "hip_flexion_l": ((0, 0), (0.4, 3), (1.0, 8), (1.55, 3), (1.8, 0)),
+        "knee_angle_l": ((0, -3), (0.4, -10), (1.0, -15), (1.55, -10), (1.8, -3)),
+        "ankle_angle_l": ((0, 3), (0.4, 7), (1.0, 9), (1.55, 7), (1.8, 3)),
+        "lumbar_extension": ((0, 0), (0.4, -1), (1.0, -6), (1.55, -1), (1.8, 0)),
+        "hip_adduction_r": _stand(1.8), "hip_adduction_l": _stand(1.8),
+        "hip_rotation_r": _stand(1.8), "hip_rotation_l": _stand(1.8),
+        "subtalar_angle_r": _stand(1.8), "subtalar_angle_l": _stand(1.8),
+        "mtp_angle_r": _stand(1.8), "mtp_angle_l": _stand(1.8),
+        "lumbar_bending": _stand(1.8), "lumbar_rotation": _stand(1.8),
     },
-    contacts=((FOOT_L, 0.0, 1.3), (FOOT_R, 0.0, 0.2), (FOOT_R, 1.12, 1.3)),
-    balance=(("l", 0.2, 1.12),),
+    contacts=((FOOT_L, 0.0, 1.8), (FOOT_R, 0.0, 0.45), (FOOT_R, 1.5, 1.8)),
+    balance=(("l", 0.45, 1.5),),
 )
 
 _SIDE_KICK = _Recipe(
-    description="standing side kick with the right leg (hip abduction, trunk leaning left), left leg in stance",
-    duration=1.4,
+    description="standing side kick with the right leg (hip abduction, trunk leaning left), "
+                "left leg in stance",
+    duration=1.9,
     keys={
-        "hip_adduction_r": ((0, 0), (0.3, -5), (0.5, -35), (0.68, -55), (0.86, -35), (1.15, -3), (1.4, 0)),
-        "hip_flexion_r": ((0, 0), (0.3, 5), (0.5, 40), (0.68, 25), (0.86, 40), (1.15, 5), (1.4, 0)),
-        "hip_rotation_r": ((0, 0), (0.3, 0), (0.5, 15), (0.68, 25), (0.86, 15), (1.15, 0), (1.4, 0)),
-        "knee_angle_r": ((0, -3), (0.3, -10), (0.5, -90), (0.68, -10), (0.86, -85), (1.15, -12), (1.4, -3)),
-        "ankle_angle_r": ((0, 3), (0.3, 0), (0.68, -10), (1.15, 0), (1.4, 3)),
-        "lumbar_bending": ((0, 0), (0.3, 3), (0.68, 20), (1.15, 3), (1.4, 0)),
-        "hip_adduction_l": ((0, 0), (0.3, 3), (0.68, 8), (1.15, 3), (1.4, 0)),
-        "knee_angle_l": ((0, -3), (0.3, -10), (0.68, -15), (1.15, -10), (1.4, -3)),
-        "ankle_angle_l": ((0, 3), (0.3, 6), (0.68, 8), (1.15, 6), (1.4, 3)),
-        "hip_flexion_l": ((0, 0), (0.3, 3), (0.68, 5), (1.15, 3), (1.4, 0)),
-        "hip_rotation_l": _stand(1.4), "subtalar_angle_r": _stand(1.4), "subtalar_angle_l": _stand(1.4),
-        "mtp_angle_r": _stand(1.4), "mtp_angle_l": _stand(1.4),
-        "lumbar_extension": ((0, 0), (0.68, -4), (1.4, 0)), "lumbar_rotation": _stand(1.4),
+        "hip_adduction_r": ((0, 0), (0.45, -3), (0.8, -25), (1.0, -40), (1.2, -25), (1.6, -3), (1.9, 0)),
+        "hip_flexion_r": ((0, 0), (0.45, 3), (0.8, 35), (1.0, 25), (1.2, 35), (1.6, 5), (1.9, 0)),
+        "hip_rotation_r": ((0, 0), (0.45, 0), (0.8, 10), (1.0, 20), (1.2, 10), (1.6, 0), (1.9, 0)),
+        "knee_angle_r": ((0, -3), (0.45, -8), (0.8, -85), (1.0, -20), (1.2, -80), (1.6, -12), (1.9, -3)),
+        "ankle_angle_r": ((0, 3), (0.45, 0), (1.0, -10), (1.6, 0), (1.9, 3)),
+        "lumbar_bending": ((0, 0), (0.45, 2), (1.0, 12), (1.6, 2), (1.9, 0)),
+        "hip_adduction_l": ((0, 0), (0.45, 2), (1.0, 6), (1.6, 2), (1.9, 0)),
+        "knee_angle_l": ((0, -3), (0.45, -10), (1.0, -15), (1.6, -10), (1.9, -3)),
+        "ankle_angle_l": ((0, 3), (0.45, 6), (1.0, 8), (1.6, 6), (1.9, 3)),
+        "hip_flexion_l": ((0, 0), (0.45, 3), (1.0, 5), (1.6, 3), (1.9, 0)),
+        "hip_rotation_l": _stand(1.9), "subtalar_angle_r": _stand(1.9), "subtalar_angle_l": _stand(1.9),
+        "mtp_angle_r": _stand(1.9), "mtp_angle_l": _stand(1.9),
+        "lumbar_extension": ((0, 0), (1.0, -3), (1.9, 0)), "lumbar_rotation": _stand(1.9),
     },
-    contacts=((FOOT_L, 0.0, 1.4), (FOOT_R, 0.0, 0.24), (FOOT_R, 1.22, 1.4)),
-    balance=(("l", 0.24, 1.22),),
+    contacts=((FOOT_L, 0.0, 1.9), (FOOT_R, 0.0, 0.5), (FOOT_R, 1.55, 1.9)),
+    balance=(("l", 0.5, 1.55),),
 )
 
 _T_WALK = 1.1
@@ -145,55 +156,6 @@ _WALK = _Recipe(
     ),
     progression=1.2,
 )
-
-def _sparse(m: ca.DM) -> csc_matrix:
-    sp = m.sparsity()
-    return csc_matrix((np.asarray(m.nonzeros()), sp.row(), sp.colind()), shape=m.shape)
-
-
-def _levenberg_marquardt(fun, jac, x, lo, hi, iterations: int = 100) -> np.ndarray:
-    """Sparse Levenberg–Marquardt with projection onto the bounds (sparse
-    Cholesky of the damped normal equations; the pattern never changes)."""
-    r = np.asarray(fun(x)).ravel()
-    cost = r @ r
-    mu = 1e-6
-    eye = identity(len(x), format="csc")
-    solver = None
-    for _ in range(iterations):
-        J = _sparse(jac(x))
-        g = J.T @ r
-        H = (J.T @ J).tocoo()
-        if solver is None:
-            pattern = (abs(J).T @ abs(J) + eye).tocsc()
-            pattern.sort_indices()
-            sp = ca.Sparsity(pattern.shape[0], pattern.shape[1], pattern.indptr.tolist(),
-                             pattern.indices.tolist())
-            solver = ca.Linsol("lm", "csparsecholesky", sp)
-            solver.sfact(ca.DM(sp, 1.0))
-        Hdm = ca.project(ca.DM.triplet(H.row.tolist(), H.col.tolist(), ca.DM(H.data), len(x), len(x)),
-                         solver.sparsity())
-        while True:
-            A = Hdm + mu * ca.DM.eye(len(x))
-            A = ca.project(A, solver.sparsity())
-            try:
-                solver.nfact(A)
-                step = -np.asarray(solver.solve(A, ca.DM(g))).ravel()
-            except RuntimeError:  # numerically indefinite: damp more
-                step = np.full(len(x), np.nan)
-            cand = np.clip(x + step, lo, hi)
-            rc = np.asarray(fun(cand)).ravel()
-            if np.all(np.isfinite(step)) and rc @ rc < cost:
-                break
-            mu *= 10.0
-            if mu > 1e8:
-                return x
-        improvement = cost - rc @ rc
-        x, r, cost = cand, rc, rc @ rc
-        mu = max(mu / 10.0, 1e-10)
-        if improvement < 1e-10 * max(cost, 1e-300) or np.max(np.abs(step)) < 1e-10:
-            break
-    return x
-
 
 RECIPES = {"front-kick": _FRONT_KICK, "side-kick": _SIDE_KICK, "walk": _WALK}
 
@@ -227,7 +189,45 @@ def _keyframe_curves(recipe: _Recipe, model: Model, times: np.ndarray):
     return target, weight
 
 
-def make_motion(name: str, model: Model) -> BuiltinMotion:
+DATA_DIR = Path(__file__).with_name("data")
+
+
+def skeleton_fingerprint(model: Model) -> str:
+    """Hash of what a motion depends on: bodies, joints, coordinates, contacts
+    (not muscles: a weakened model moves the same captured motion)."""
+    key = repr((model.bodies, model.joints, model.coordinates, model.contact_points))
+    return hashlib.sha256(key.encode()).hexdigest()[:16]
+
+
+def save_motion(motion: BuiltinMotion, model: Model, path: Path) -> None:
+    from ..io import atomic_write_text
+    doc = {"format": "ocp-builtin-motion", "version": 1, "name": motion.name,
+           "description": motion.description, "model_fingerprint": skeleton_fingerprint(model),
+           "made_by": "ocp.motion.builtin (tools/make_builtin_motions.py)",
+           "coordinates": list(motion.coordinates), "times": motion.times.tolist(),
+           "q": motion.q.tolist(), "balance_over": motion.balance_over,
+           "contacts": [{"point": c.point, "start": c.start, "end": c.end,
+                         "footprint": list(c.footprint)} for c in motion.contacts]}
+    atomic_write_text(path, json.dumps(doc) + "\n")
+
+
+def _stored(name: str, model: Model) -> BuiltinMotion | None:
+    path = DATA_DIR / f"{name}.json"
+    if not path.is_file():
+        return None
+    doc = json.loads(path.read_text())
+    if doc.get("model_fingerprint") != skeleton_fingerprint(model):
+        return None
+    return BuiltinMotion(doc["name"], doc["description"], tuple(doc["coordinates"]),
+                         np.asarray(doc["times"], float), np.asarray(doc["q"], float),
+                         tuple(MotionPhase(c["point"], c["start"], c["end"], tuple(c["footprint"]))
+                               for c in doc["contacts"]), doc.get("balance_over"))
+
+
+def make_motion(name: str, model: Model, *, regenerate: bool = False) -> BuiltinMotion:
+    """The built-in motion ``name`` for ``model``: read from the package when
+    it was made for this skeleton (the default model), otherwise generated
+    (about two minutes)."""
     try:
         recipe = RECIPES[name]
     except KeyError:
@@ -238,6 +238,10 @@ def make_motion(name: str, model: Model) -> BuiltinMotion:
     if missing or missing_coords:
         raise MotionError(f"built-in motion '{name}' is made for the default model; this model lacks "
                           + ", ".join(missing + missing_coords), source=model.name)
+    if not regenerate:
+        stored = _stored(name, model)
+        if stored is not None:
+            return stored
     return _make(name, model)
 
 
@@ -256,13 +260,21 @@ def _make(name: str, model: Model) -> BuiltinMotion:
     pos = ca.vertcat(*[sk.point_position(poses, points[p].body, points[p].location) for p in names])
     frame = ca.Function("frame", [sk.q], [pos, com]).map(n)
     phases = [(p, t0, t1) for pts, t0, t1 in recipe.contacts for p in pts]
-    x = ca.SX.sym("x", nq * n + 2 * len(phases))
-    Q = ca.reshape(x[:nq * n], nq, n)
-    FP = ca.reshape(x[nq * n:], 2, len(phases))     # footprint x, z; y = 0
+    # The motion is a cubic B-spline (smooth by construction: no frame jitter
+    # that would throw the ZMP about), sampled at RATE_HZ.
+    basis = BSplineBasis(max(4, int(round(recipe.duration / KNOT_SPACING_S))))
+    B = basis.matrix(times / recipe.duration)
+    B2 = basis.matrix(times / recipe.duration, 2) / recipe.duration ** 2
+    nb = basis.n_coefficients
+    x = ca.SX.sym("x", nq * nb + 2 * len(phases))
+    Cq = ca.reshape(x[:nq * nb], nb, nq)
+    Q = ca.mtimes(Cq.T, ca.sparsify(ca.DM(B.T), 1e-14))
+    Qdd = ca.mtimes(Cq.T, ca.sparsify(ca.DM(B2.T), 1e-14))
+    FP = ca.reshape(x[nq * nb:], 2, len(phases))     # footprint x, z; y = 0
     P, COM = frame(Q)
     # Residuals of one nonlinear least-squares problem (Gauss–Newton friendly).
     res = [ca.vec(ca.repmat(ca.sqrt(ca.DM(weight) / n), 1, n) * (Q - target.T)),
-           ca.vec(Q[:, 2:] - 2 * Q[:, 1:-1] + Q[:, :-2]) * np.sqrt(1e2 / n)]
+           ca.vec(Qdd) * np.sqrt(1e-5 / n)]
     # Footprint targets: point k of frame j sits on the footprint of the phase
     # that covers it (x, z unknown, y = 0).
     nc = len(names)
@@ -284,30 +296,49 @@ def _make(name: str, model: Model) -> BuiltinMotion:
     off_idx = np.flatnonzero(mask.ravel(order="F") == 0)
     res.append(w_fp * ca.fmin(ca.vec(Py)[off_idx], 0.0))
     if recipe.balance:
-        # Static balance: the COM over the centre of the points in contact.
-        count = ca.DM(np.maximum(mask.sum(axis=0), 1.0)).T
-        res += [10.0 * (COM[0, :] - ca.sum1(M * Px) / count).T,
-                10.0 * (COM[2, :] - ca.sum1(M * Pz) / count).T]
+        # Static balance: the COM over the stance foot while the other is up,
+        # moving there (and back) smoothly over BALANCE_RAMP_S of double support.
+        side, b0, b1 = recipe.balance[0]
+        stance = [names.index(p) for p in (FOOT_L if side == "l" else FOOT_R)]
+        both = [names.index(p) for p in FOOT_L + FOOT_R]
+        ramp = np.clip(np.minimum((times - (b0 - BALANCE_RAMP_S)) / BALANCE_RAMP_S,
+                                  ((b1 + BALANCE_RAMP_S) - times) / BALANCE_RAMP_S), 0.0, 1.0)
+        ramp = ca.DM(ramp * ramp * (3 - 2 * ramp)).T
+        # Dynamic balance: the ZMP of the motion (from inverse dynamics on the
+        # spline's exact accelerations) follows the same target, every
+        # ZMP_EVERY-th frame.
+        sub = np.arange(0, n, ZMP_EVERY)
+        Bd = basis.matrix(times[sub] / recipe.duration, 1) / recipe.duration
+        Qs = ca.mtimes(Cq.T, ca.sparsify(ca.DM(B[sub].T), 1e-14))
+        Qds = ca.mtimes(Cq.T, ca.sparsify(ca.DM(Bd.T), 1e-14))
+        Qdds = ca.mtimes(Cq.T, ca.sparsify(ca.DM(B2[sub].T), 1e-14))
+        F, Mo = ground_wrench_expr(sk)
+        zmp = ca.Function("zmp", [sk.q, sk.qd, sk.qdd], [zmp_on_ground(F, Mo)]).map(len(sub))(Qs, Qds, Qdds)
+        for axis, Pa in ((0, Px), (2, Pz)):
+            c_st = sum(Pa[i, :] for i in stance) / len(stance)
+            c_both = sum(Pa[i, :] for i in both) / len(both)
+            goal = c_both + ramp * (c_st - c_both)
+            res.append(3.0 * (COM[axis, :] - goal).T)
+            res.append(3.0 * (zmp[axis, :] - goal[0, sub]).T)
     r = ca.vertcat(*res)
-    fun = ca.Function("r", [x], [r])
-    jac = ca.Function("J", [x], [ca.jacobian(r, x)])
     lbx = np.full(x.numel(), -np.inf)
     ubx = np.full(x.numel(), np.inf)
     for i, c in enumerate(sk.coordinates):
         lo, hi = model.coordinate(c).range
-        lbx[i:nq * n:nq], ubx[i:nq * n:nq] = lo, hi
-    x0 = np.concatenate([target.T.ravel(order="F"), np.zeros(2 * len(phases))])
+        lbx[i * nb:(i + 1) * nb], ubx[i * nb:(i + 1) * nb] = lo, hi
+    C0 = np.linalg.lstsq(B, target, rcond=None)[0]
+    x0 = np.concatenate([C0.ravel(order="F"), np.zeros(2 * len(phases))])
     x0_pos = np.asarray(frame(target.T)[0])
     fp0 = []
     for p, t0, t1 in phases:
         i = names.index(p)
         j = int(np.argmin(np.abs(times - t0)))
         fp0 += [x0_pos[3 * i, j], x0_pos[3 * i + 2, j]]
-    x0[nq * n:] = fp0
+    x0[nq * nb:] = fp0
     x0 = np.clip(x0, lbx + 1e-9, ubx - 1e-9)
-    xs = _levenberg_marquardt(fun, jac, x0, lbx, ubx)
-    q = xs[:nq * n].reshape(nq, n, order="F").T
-    fps = xs[nq * n:].reshape(2, len(phases), order="F")
+    xs, info = solve_least_squares(r, x, x0, lbx, ubx)
+    q = B @ xs[:nq * nb].reshape(nb, nq, order="F")
+    fps = xs[nq * nb:].reshape(2, len(phases), order="F")
     contacts = []
     for k, (p, t0, t1) in enumerate(phases):
         contacts.append(MotionPhase(p, t0 / recipe.duration, t1 / recipe.duration,

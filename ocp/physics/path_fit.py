@@ -464,25 +464,7 @@ def nested_polynomial(poly: MultivariatePolynomial, *x):
     (:func:`nlp_path_cost`) has ~25 % (default tolerances, orders 2–3), ~45 %
     (0.1 mm / 0.5 mm tolerances) and ~70 % (order 6) fewer instructions than
     with the term-by-term sum of :class:`~ocp.model.functions.MultivariatePolynomial`."""
-    terms = {e: c for e, c in zip(poly.exponents, poly.coefficients) if c != 0.0}
-
-    def rec(terms: dict[tuple[int, ...], float], k: int):
-        if k == len(x):
-            return sum(terms.values())
-        by_power: dict[int, dict] = {}
-        for e, c in terms.items():
-            by_power.setdefault(e[k], {})[e] = c
-        top = max(by_power)
-        acc = rec(by_power[top], k + 1)
-        for i in range(top - 1, -1, -1):       # acc = c_top·x^… + c_i, innermost first
-            acc = acc * x[k]
-            if i in by_power:
-                acc = acc + rec(by_power[i], k + 1)
-        return acc
-
-    if not terms:
-        return 0.0 * x[0]
-    return rec(terms, 0) + 0.0 * x[0]
+    return poly.nested(*x)
 
 
 # ====================================================================== fitting

@@ -29,7 +29,7 @@ import numpy as np
 
 from ..errors import ModelError
 from ..model.types import GROUND, Joint, Model
-from .spatial import Frame, axis_angle, compose, constant_frame, identity_frame, invert, vec
+from .spatial import Frame, axis_angle, compose, constant_frame, identity_frame, invert, skew, vec
 
 
 @dataclass(frozen=True)
@@ -156,21 +156,68 @@ class Skeleton:
         return p + ca.mtimes(R, vec(local))
 
     # ------------------------------------------------------------ motion
+    def _relative_motion(self, joint: Joint, values: Mapping[str, ca.SX]):
+        """Relative pose and motion of a joint's child body in its parent body,
+        in closed form from the joint's axes (no AD through rotation matrices):
+
+        ω_FM = Σ U_i θ̇_i with U_i = (R_1⋯R_{i−1}) a_i, ω̇_FM = Σ U_i θ̈_i + (ω_{<i} × U_i) θ̇_i,
+        and the child origin c = R_FM p_MB moving with ω_FM.  Returns, in the
+        parent body frame P: R_PB, p_PB, ω_rel, v_rel, ω̇_rel, a_rel and the
+        partials ∂ω_rel/∂q̇, ∂v_rel/∂q̇ (3 × nq)."""
+        q, qd, qdd = self.q, self.qd, self.qdd
+        R = ca.SX(ca.DM(np.eye(3)))
+        p = ca.SX.zeros(3, 1)
+        w = ca.SX.zeros(3, 1)
+        dw = ca.SX.zeros(3, 1)
+        v = ca.SX.zeros(3, 1)
+        dv = ca.SX.zeros(3, 1)
+        Jw = ca.SX.zeros(3, self.nq)
+        Jv = ca.SX.zeros(3, self.nq)
+        for ax in joint.axes:
+            arg = [values[n] for n in ax.coordinates] or [0.0]
+            amount = ax.function(*arg)
+            if isinstance(amount, (int, float)) or not ca.depends_on(ca.SX(amount), q):
+                rate = acc = 0.0
+                grad = ca.SX.zeros(1, self.nq)
+            else:
+                grad = ca.jacobian(amount, q)
+                rate = ca.mtimes(grad, qd)
+                acc = ca.mtimes(grad, qdd) + ca.jtimes(rate, q, qd)
+            a = np.asarray(ax.axis, float)
+            a = a / np.linalg.norm(a)
+            if ax.kind == "rotation":
+                U = ca.mtimes(R, vec(a))
+                dw = dw + U * acc + ca.cross(w, U) * rate
+                w = w + U * rate
+                Jw = Jw + ca.mtimes(U, grad)
+                R = ca.mtimes(R, axis_angle(a, amount))
+            else:
+                t = vec(a)
+                p = p + amount * t
+                v = v + t * rate
+                dv = dv + t * acc
+                Jv = Jv + ca.mtimes(t, grad)
+        R_pf, p_pf = constant_frame(joint.parent.translation, joint.parent.orientation)
+        R_mb, p_mb = invert(constant_frame(joint.child.translation, joint.child.orientation))
+        c = ca.mtimes(R, p_mb)
+        wc = ca.cross(w, c)
+        v_f = v + wc
+        a_f = dv + ca.cross(dw, c) + ca.cross(w, wc)
+        Jv_f = Jv - ca.mtimes(skew(c), Jw)
+        R_pb = ca.mtimes([R_pf, R, R_mb])
+        p_pb = p_pf + ca.mtimes(R_pf, p + c)
+        return (R_pb, p_pb, ca.mtimes(R_pf, w), ca.mtimes(R_pf, v_f), ca.mtimes(R_pf, dw),
+                ca.mtimes(R_pf, a_f), ca.mtimes(R_pf, Jw), ca.mtimes(R_pf, Jv_f))
+
     @cached_property
     def _state_expressions(self) -> dict[str, BodyState]:
-        q, qd, qdd = self.q, self.qd, self.qdd
-        values = self.coordinate_values(q)
+        values = self.coordinate_values(self.q)
         zero = ca.SX.zeros(3, 1)
         states = {GROUND: BodyState(ca.SX(ca.DM(np.eye(3))), zero, zero, zero, zero, zero)}
+        partials = {}
         for joint in self.model.joints:
             parent = states[joint.parent.body]
-            R_pb, p_pb = self.relative_frame(joint, values)
-            # Relative motion of B in P, expressed in P (AD over this joint only).
-            Rdot = ca.reshape(ca.jtimes(ca.vec(R_pb), q, qd), 3, 3)
-            w_rel = _vee_of(ca.mtimes(Rdot, R_pb.T))
-            v_rel = ca.jtimes(p_pb, q, qd)
-            dw_rel = _ddt(w_rel, q, qd, qdd)
-            dv_rel = _ddt(v_rel, q, qd, qdd)
+            R_pb, p_pb, w_rel, v_rel, dw_rel, dv_rel, Jw, Jv = self._relative_motion(joint, values)
             Rg = parent.R
             r = ca.mtimes(Rg, p_pb)
             w_rel_g = ca.mtimes(Rg, w_rel)
@@ -183,6 +230,8 @@ class Skeleton:
                  + 2 * ca.cross(parent.omega, v_rel_g) + ca.mtimes(Rg, dv_rel))
             states[joint.child.body] = BodyState(ca.mtimes(Rg, R_pb), parent.p + r,
                                                  omega, v, alpha, a)
+            partials[joint.name] = (ca.mtimes(Rg, Jw), ca.mtimes(Rg, Jv))
+        self._partials_cache = partials
         return states
 
     @cached_property
@@ -219,18 +268,8 @@ class Skeleton:
 
     @cached_property
     def _partials(self) -> dict[str, tuple[ca.SX, ca.SX]]:
-        q, qd = self.q, self.qd
-        values = self.coordinate_values(q)
-        poses = self.body_poses(q)
-        out = {}
-        for joint in self.model.joints:
-            R_pb, p_pb = self.relative_frame(joint, values)
-            Rdot = ca.reshape(ca.jtimes(ca.vec(R_pb), q, qd), 3, 3)
-            Rg = poses[joint.parent.body][0]
-            w_rel_g = ca.mtimes(Rg, _vee_of(ca.mtimes(Rdot, R_pb.T)))
-            v_rel_g = ca.mtimes(Rg, ca.jtimes(p_pb, q, qd))
-            out[joint.name] = (ca.jacobian(w_rel_g, qd), ca.jacobian(v_rel_g, qd))
-        return out
+        self._state_expressions  # noqa: B018 - fills the cache
+        return self._partials_cache
 
     # ------------------------------------------------------------ mass
     def center_of_mass(self, poses: Mapping[str, Frame]) -> ca.SX:

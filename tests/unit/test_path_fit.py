@@ -138,9 +138,18 @@ def test_nested_evaluation_equals_the_term_sum_with_a_smaller_graph():
     x = rng.uniform(-1.5, 1.5, (3, 50))
     assert np.abs(pf.nested_polynomial(poly, *x) - poly(*x)).max() < 1e-12
     s = ca.SX.sym("s", 3)
+    def term_sum(p, *a):
+        out = 0
+        for c, e in zip(p.coefficients, p.exponents):
+            term = c
+            for xi, k in zip(a, e):
+                term = term * xi ** k if k else term
+            out = out + term
+        return out
+
     size = {name: ca.Function("p", [s], [ca.hessian(fn(poly, s[0], s[1], s[2]), s)[0]])
             .n_instructions()
-            for name, fn in (("sum", lambda p, *a: p(*a)), ("nested", pf.nested_polynomial))}
+            for name, fn in (("sum", term_sum), ("nested", pf.nested_polynomial))}
     assert size["nested"] < 0.8 * size["sum"]
 
 

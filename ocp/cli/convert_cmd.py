@@ -1,0 +1,78 @@
+"""``ocp convert`` and ``ocp inverse``."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from ..errors import OcpError
+
+
+def _options(path):
+    from ..config import from_dict, load_yaml
+    from ..convert.options import ConversionOptions
+    if path is None:
+        return ConversionOptions()
+    data = load_yaml(path)
+    if not isinstance(data, dict):
+        raise OcpError("expected a mapping of conversion options at the top level", source=path)
+    return from_dict(ConversionOptions, data, source=path)
+
+
+def _convert(args) -> int:
+    from ..convert.run import run_convert
+    from ..model import load_model
+    model = load_model(args.model)
+    metrics = run_convert(model, args.motion, out=args.out, options=_options(args.options),
+                          overwrite=args.overwrite, t0=args.t0, t1=args.t1)
+    _report(args.out, metrics)
+    return 0
+
+
+def _inverse(args) -> int:
+    from ..convert.run import run_inverse
+    from ..model import load_model
+    from ..motion.external_loads import read_external_loads
+    from ..motion.sto import read_sto
+    model = load_model(args.model, function_based_paths=args.function_based_paths)
+    if not Path(args.motion).is_file():
+        raise OcpError("motion file not found", source=args.motion)
+    table = read_sto(args.motion)
+    loads = read_external_loads(args.external_loads) if args.external_loads else None
+    if args.points is not None and args.points < 2:
+        raise OcpError("--points must be at least 2")
+    metrics = run_inverse(model, table, out=args.out, external_loads=loads, t0=args.t0, t1=args.t1,
+                          points=args.points, overwrite=args.overwrite, options=_options(args.options))
+    _report(args.out, metrics)
+    return 0
+
+
+def _report(out, metrics: dict) -> None:
+    keys = ("converged", "status", "iterations", "solve_wall_s", "objective", "tau_ext_rms",
+            "balance_residual_rms", "tracking_rms_deg", "duration_s")
+    print(json.dumps({k: metrics[k] for k in keys if k in metrics} | {"out": str(out)}))
+
+
+def register(sub) -> None:
+    p = sub.add_parser("convert", help="convert a motion into one the (changed) body can perform")
+    p.add_argument("model", help="'default', a native model (.json) or an OpenSim model (.osim)")
+    p.add_argument("motion", help="a built-in motion (front-kick, side-kick, walk) or a .mot/.sto file")
+    p.add_argument("--options", help="conversion options (YAML)")
+    p.add_argument("--out", required=True, help="result folder")
+    p.add_argument("--t0", type=float)
+    p.add_argument("--t1", type=float)
+    p.add_argument("--overwrite", action="store_true", help="replace an existing result in --out")
+    p.set_defaults(func=_convert)
+
+    q = sub.add_parser("inverse", help="check a captured motion: muscle forces and reserves with the "
+                                       "kinematics held fixed")
+    q.add_argument("model")
+    q.add_argument("motion", help="coordinates (.mot/.sto)")
+    q.add_argument("--external-loads", help="OpenSim ExternalLoads .xml (measured ground reactions)")
+    q.add_argument("--function-based-paths", help="OpenSim FunctionBasedPathSet .xml for the model")
+    q.add_argument("--t0", type=float)
+    q.add_argument("--t1", type=float)
+    q.add_argument("--points", type=int, help="number of evaluation points (default: the frames)")
+    q.add_argument("--options", help="conversion options (YAML)")
+    q.add_argument("--out", required=True)
+    q.add_argument("--overwrite", action="store_true")
+    q.set_defaults(func=_inverse)

@@ -40,8 +40,10 @@ def _inverse(args) -> int:
     loads = read_external_loads(args.external_loads) if args.external_loads else None
     if args.points is not None and args.points < 2:
         raise OcpError("--points must be at least 2")
+    options = _options(args.options) if args.options else None  # None: MocoInverse's muscle settings
     metrics = run_inverse(model, table, out=args.out, external_loads=loads, t0=args.t0, t1=args.t1,
-                          points=args.points, overwrite=args.overwrite, options=_options(args.options))
+                          points=args.points, overwrite=args.overwrite, options=options,
+                          fill_missing=args.fill_missing)
     _report(args.out, metrics)
     return 0
 
@@ -72,7 +74,10 @@ def register(sub) -> None:
     q.add_argument("--t0", type=float)
     q.add_argument("--t1", type=float)
     q.add_argument("--points", type=int, help="number of evaluation points (default: the frames)")
-    q.add_argument("--options", help="conversion options (YAML)")
+    q.add_argument("--options", help="conversion options (YAML); default: MocoInverse's muscle "
+                                     "settings (no passive fibre force, active curve 1.5× wider)")
+    q.add_argument("--fill-missing", action="store_true",
+                   help="hold coordinates the motion lacks at their default values")
     q.add_argument("--out", required=True)
     q.add_argument("--overwrite", action="store_true")
     q.set_defaults(func=_inverse)

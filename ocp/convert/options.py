@@ -69,6 +69,20 @@ class TranscriptionOptions:
 
 
 @dataclass(frozen=True)
+class MuscleOptions:
+    """The Hill muscle's options (ocp.physics.hill.HillSettings): keep the
+    passive fibre force, and the width scale of the active force–length
+    curve.  ``ocp inverse`` uses Moco's MocoInverse settings for gait data
+    (passive off, width 1.5) unless told otherwise."""
+    passive: bool = True
+    active_width_scale: float = 1.0
+
+    def __post_init__(self):
+        if self.active_width_scale <= 0:
+            raise ValueError("active_width_scale must be > 0")
+
+
+@dataclass(frozen=True)
 class ContactOptions:
     """Ground contact: μ of the friction pyramid, and whether footprints stay
     where the capture put them ("fixed", the paper's constraint) or may move
@@ -108,4 +122,5 @@ class ConversionOptions:
     weights: Weights = field(default_factory=Weights)
     transcription: TranscriptionOptions = field(default_factory=TranscriptionOptions)
     contact: ContactOptions = field(default_factory=ContactOptions)
+    muscles: MuscleOptions = field(default_factory=MuscleOptions)
     solver: SolverOptions = field(default_factory=SolverOptions)

@@ -49,6 +49,7 @@ class PointPhysics:
     springs: tuple[Spring, ...] = ()
     gravity: tuple[float, float, float] | None = None
     external_bodies: tuple[str, ...] = ()   # body of each measured load
+    hill_settings: object = None             # ocp.physics.hill.HillSettings
 
     @property
     def ne(self) -> int:
@@ -103,7 +104,8 @@ class PointPhysics:
             vmt = ca.jtimes(lmt, sk.q, sk.qd)
             forces = []
             for i, m in enumerate(model.muscles):
-                fmin, fmax = hill.force_bounds(m, lmt[i], vmt[i], scale[i])
+                fmin, fmax = hill.force_bounds(m, lmt[i], vmt[i], scale[i],
+                                               settings=self.hill_settings or hill.DEFAULT_SETTINGS)
                 forces.append(fmin + act[i] * (fmax - fmin))
             f = ca.vertcat(*forces)
             tau_m = -ca.jtimes(lmt, sk.q, f, True)  # A(q)·f = −(∂l/∂q)ᵀ f

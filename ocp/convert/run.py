@@ -21,7 +21,12 @@ from ..io import atomic_write_text, prepare_output_dir
 from ..model.types import Model
 from ..motion.bspline import fit_trajectory
 from ..motion.table import CoordinateTable
-from .options import ConversionOptions, TranscriptionOptions
+from .options import ConversionOptions, MuscleOptions, TranscriptionOptions
+
+#: MocoInverse's muscle settings for gait data (rigid tendon, no passive fibre
+#: force, active curve 1.5 × wider): the default of ``ocp inverse``.
+INVERSE_MUSCLES = MuscleOptions(passive=False, active_width_scale=1.5)
+INVERSE_KNOT_SPACING_S = 0.01
 from .problem import ContactPhase, ConversionProblem
 from .solution import Solution
 
@@ -113,16 +118,23 @@ def solve_problem(problem: ConversionProblem, *, initialize: str = "inverse"):
 
 def run_inverse(model: Model, table: CoordinateTable, *, out, external_loads=None,
                 t0=None, t1=None, points: int | None = None, overwrite: bool = False,
-                options: ConversionOptions | None = None) -> dict:
+                options: ConversionOptions | None = None, fill_missing: bool = False) -> dict:
     from ..motion.coordinates import model_coordinates
     from .ipopt import IpoptSolver
     from .transcription import BSplineCollocation
     out = prepare_output_dir(out, overwrite=overwrite)
     wall0 = time.perf_counter()
-    times, q, notes = model_coordinates(table, model, t0=t0, t1=t1)
-    cap = capture_from_samples(model, times, q)
-    opts = options or ConversionOptions()
-    opts = replace(opts, transcription=replace(opts.transcription, duration_bounds=(1.0, 1.0)))
+    times, q, notes = model_coordinates(table, model, t0=t0, t1=t1, fill_missing=fill_missing)
+    # Checking a capture means using its own derivatives: a near-interpolating
+    # spline (one span per two frames, or per INVERSE_KNOT_SPACING_S for
+    # densely sampled data), as OpenSim's ID tools interpolate.
+    duration = float(times[-1] - times[0])
+    spans = max(4, min((len(times) - 1) // 2, int(round(duration / INVERSE_KNOT_SPACING_S))))
+    cap = capture_from_samples(model, times, q, n_spans=spans)
+    opts = options or ConversionOptions(muscles=INVERSE_MUSCLES)
+    # The motion is the capture itself: same basis, same duration.
+    opts = replace(opts, transcription=replace(opts.transcription, duration_bounds=(1.0, 1.0),
+                                               n_spans=cap.basis.n_spans))
     problem = ConversionProblem(model, cap, options=opts, name=str(table.source or "motion"))
     n_points = points or len(times)
     ext_bodies: tuple[str, ...] = ()

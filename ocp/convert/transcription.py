@@ -146,8 +146,11 @@ class BSplineCollocation:
             t = cap.t0 + np.linspace(0.0, cap.duration, 101)
             self.path_fit = fit_for_motion(self.model, cap.q(t))
             physics_model = self.path_fit.apply(self.model)
+        from ..physics.hill import HillSettings
+        mo = problem.options.muscles
         self.physics = PointPhysics(physics_model, self.sk, self.contact_points, problem.springs,
-                                    problem.gravity_vector, external_bodies)
+                                    problem.gravity_vector, external_bodies,
+                                    HillSettings(mo.passive, mo.active_width_scale))
         self.weight, self.height = body_scales(self.model, self.sk)
         rot = np.array([self.model.coordinate(c).motion_type != "translational" for c in self.sk.coordinates])
         self.rotational = rot

@@ -16,8 +16,13 @@ from .table import CoordinateTable
 
 
 def model_coordinates(table: CoordinateTable, model: Model, *, t0: float | None = None,
-                      t1: float | None = None, allow_extra: bool = False) -> tuple[np.ndarray, np.ndarray, list[str]]:
-    """(times, q (n, nq) in model.independent_coordinates order, notes)."""
+                      t1: float | None = None, allow_extra: bool = False,
+                      fill_missing: bool = False) -> tuple[np.ndarray, np.ndarray, list[str]]:
+    """(times, q (n, nq) in model.independent_coordinates order, notes).
+
+    ``fill_missing`` holds coordinates the table lacks at their default
+    values (noted) instead of refusing the table — how OpenSim users feed a
+    motion of a model whose extra joints were welded."""
     src = table.source
     notes: list[str] = []
     labels = list(table.labels)
@@ -25,6 +30,10 @@ def model_coordinates(table: CoordinateTable, model: Model, *, t0: float | None 
     dependent = set(model.dependent_coordinates)
     missing = [c for c in indep if c not in labels]
     extra = [c for c in labels if c not in indep and c not in dependent]
+    filled = missing if fill_missing else []
+    if filled:
+        notes.append(f"held at their default values (not in the motion): {', '.join(filled)}")
+        missing = []
     if missing or (extra and not allow_extra):
         parts = []
         if missing:
@@ -47,8 +56,12 @@ def model_coordinates(table: CoordinateTable, model: Model, *, t0: float | None 
     rotational = [c for c in indep if model.coordinate(c).motion_type == "rotational"]
     if table.in_degrees:
         table = table.to_radians(rotational)
-    sub = table.select(list(indep))
+    present = [c for c in indep if c not in filled]
+    sub = table.select(present)
     sub.check_finite()
     if len(sub.time) < 4:
         raise MotionError(f"needs at least 4 frames, the window has {len(sub.time)}", source=src)
-    return np.asarray(sub.time, float), np.asarray(sub.data, float), notes
+    q = np.empty((len(sub.time), len(indep)))
+    for i, c in enumerate(indep):
+        q[:, i] = model.coordinate(c).default_value if c in filled else sub.column(c)
+    return np.asarray(sub.time, float), q, notes

@@ -66,6 +66,15 @@ when the fibre shortens at ``v_max`` or faster (``ṽ ≤ −1``), where ``f_V``
 reaches 0 and then turns slightly negative (−0.03 at ``ṽ = −1.1``) and the
 two bounds meet or swap.
 
+Settings (:class:`HillSettings`) follow OpenSim's DeGrooteFregly2016Muscle
+options: ``passive=False`` drops f_PE (``ignore_passive_fiber_force``) and
+``active_width_scale`` w stretches the active curve about its peak,
+``f_L((l̃ − 1)/w + 1)`` (``active_force_width_scale``).  With a rigid tendon,
+models whose tendons were tuned for compliance (gait2392, Rajagopal) reach
+fibre lengths far beyond 1.5 l_opt in walking, where the exponential passive
+curve gives several F0 that no activation can cancel; Moco's MocoInverse
+examples use exactly these two options for that reason.
+
 The curve parameters stored in a Thelen or Millard muscle's ``properties``
 are not used: every muscle gets these curves, with its own ``F0``, ``l_opt``,
 ``l_Ts``, ``α_opt`` and ``v_max``.
@@ -73,6 +82,7 @@ are not used: every muscle gets these curves, with its own ``F0``, ``l_opt``,
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import casadi as ca
 
@@ -89,6 +99,19 @@ D1, D2, D3, D4 = -0.3211346127989808, -8.149, -0.374, 0.8825327733249912
 C1, C2, C3, KT = 0.2, 0.995, 0.25, 35.0
 FIBER_FLOOR = 0.05        # fraction of l_opt: smallest fibre projection kept
 FIBER_DAMPING = 0.0       # β, normalised
+
+
+@dataclass(frozen=True)
+class HillSettings:
+    passive: bool = True
+    active_width_scale: float = 1.0
+
+    def __post_init__(self):
+        if self.active_width_scale <= 0:
+            raise ValueError("active_width_scale must be > 0")
+
+
+DEFAULT_SETTINGS = HillSettings()
 
 
 def active_force_length(l_norm):
@@ -143,30 +166,34 @@ def fiber_state(muscle: Muscle, l_mt, v_mt):
     return l_m / l_opt, v_m / (muscle.max_contraction_velocity * l_opt), cos_a
 
 
-def _parts(muscle: Muscle, l_mt, v_mt, scale, damping):
+def _parts(muscle: Muscle, l_mt, v_mt, scale, damping, settings: HillSettings):
     l_norm, v_norm, cos_a = fiber_state(muscle, l_mt, v_mt)
     s = muscle.max_force_scale if scale is None else scale
     f0 = muscle.max_isometric_force
-    active = f0 * s * active_force_length(l_norm) * force_velocity(v_norm) * cos_a
-    passive = f0 * (passive_force_length(l_norm) + damping * v_norm) * cos_a
+    w = settings.active_width_scale
+    l_active = l_norm if w == 1.0 else (l_norm - 1.0) / w + 1.0
+    active = f0 * s * active_force_length(l_active) * force_velocity(v_norm) * cos_a
+    f_pe = passive_force_length(l_norm) if settings.passive else 0.0
+    passive = f0 * (f_pe + damping * v_norm) * cos_a
     return active, passive
 
 
 def tendon_force(muscle: Muscle, l_mt, v_mt, activation, scale=None,
-                 damping: float = FIBER_DAMPING):
+                 damping: float = FIBER_DAMPING, settings: HillSettings = DEFAULT_SETTINGS):
     """F0 · (scale · a · f_L · f_V + f_PE + β ṽ) · cos α  [N]."""
-    active, passive = _parts(muscle, l_mt, v_mt, scale, damping)
+    active, passive = _parts(muscle, l_mt, v_mt, scale, damping, settings)
     return activation * active + passive
 
 
-def force_bounds(muscle: Muscle, l_mt, v_mt, scale=None, damping: float = FIBER_DAMPING):
+def force_bounds(muscle: Muscle, l_mt, v_mt, scale=None, damping: float = FIBER_DAMPING,
+                 settings: HillSettings = DEFAULT_SETTINGS):
     """(f_min, f_max) = tendon force at a = 0 and a = 1 (paper eq. 1)."""
-    active, passive = _parts(muscle, l_mt, v_mt, scale, damping)
+    active, passive = _parts(muscle, l_mt, v_mt, scale, damping, settings)
     return passive, passive + active
 
 
 def activation_from_force(muscle: Muscle, l_mt, v_mt, force, scale=None,
-                          damping: float = FIBER_DAMPING):
+                          damping: float = FIBER_DAMPING, settings: HillSettings = DEFAULT_SETTINGS):
     """The activation whose tendon force is ``force``: (F − f_min)/(f_max − f_min)."""
-    active, passive = _parts(muscle, l_mt, v_mt, scale, damping)
+    active, passive = _parts(muscle, l_mt, v_mt, scale, damping, settings)
     return (force - passive) / active

@@ -1,0 +1,59 @@
+"""Inverse mode (kinematics held, measured ground reactions) on real gait data:
+reserves on the lower-limb coordinates below 1 N·m and root residuals no
+larger than OpenSim's own inverse dynamics of the same data."""
+import json
+
+import numpy as np
+import pytest
+
+from ocp.cli.main import main
+from ocp.motion.sto import read_sto
+
+from ..conftest import shared_file
+
+LOWER_LIMB = ("hip_", "knee_", "ankle_", "subtalar_", "mtp_")
+
+
+def run(tmp_path, args):
+    out = tmp_path / "inv"
+    assert main(["inverse", *map(str, args), "--out", str(out)]) == 0
+    return json.loads((out / "metrics.json").read_text())
+
+
+def opensim_root_rms(id_file, t0, t1):
+    table = read_sto(id_file).window(t0, t1)
+    return {c.rsplit("_", 1)[0]: float(np.sqrt(np.mean(table.column(c) ** 2)))
+            for c in table.labels if c.startswith("pelvis_")}
+
+
+def check(metrics, opensim, slack=1.0):
+    assert metrics["converged"]
+    reserves = metrics["reserve_rms"]
+    lower = {c: v for c, v in reserves.items() if c.startswith(LOWER_LIMB)}
+    assert len(lower) >= 10
+    assert max(lower.values()) < 1.0, lower
+    for coord, ref in opensim.items():
+        assert reserves[coord] <= slack * ref, (coord, reserves[coord], ref)
+
+
+def test_moco_3d_walking_example(tmp_path):
+    d = shared_file("data", "opensim-core", "moco_example3DWalking")
+    metrics = run(tmp_path, [d / "subject_walk_scaled.osim", d / "coordinates.sto",
+                             "--function-based-paths", d / "subject_walk_scaled_FunctionBasedPathSet.xml",
+                             "--external-loads", d / "grf_walk.xml", "--t0", 0.48, "--t1", 1.61,
+                             "--points", 58, "--fill-missing"])
+    assert metrics["n_collocation"] == 58
+    # OpenSim's id_walk.sto differentiates the 1000 Hz data its own way; the
+    # residual is a property of the data (PROVENANCE: ~10.8/8.3/5.1 N), so
+    # allow 2 % for the differentiation scheme.
+    check(metrics, opensim_root_rms(d / "id_walk.sto", 0.48, 1.61), slack=1.02)
+
+
+def test_gait2392_subject01_walking(tmp_path):
+    d = shared_file("data", "opensim-models")
+    metrics = run(tmp_path, [d / "models" / "gait2392_subject01_simbody.osim",
+                             d / "gait2392_walk" / "subject01_walk1_ik.mot",
+                             "--external-loads", d / "gait2392_walk" / "subject01_walk1_grf.xml",
+                             "--t0", 0.5, "--t1", 2.5])
+    ref = shared_file("reference", "gait2392_walk", "id_with_external_loads.sto")
+    check(metrics, opensim_root_rms(ref, 0.5, 2.5))

@@ -30,7 +30,9 @@ def register(subparsers) -> None:
     info.add_argument("--skeleton", metavar="FILE.asf",
                       help="ASF skeleton (needed for .amc files)")
     info.add_argument("--json", action="store_true", help="print the summary as JSON")
-    # `--model` (contact phases against a body model) is added later, with the model loader.
+    info.add_argument("--model", help="a body model ('default', .json, .osim): adds the foot "
+                                      "contact phases of the motion on that model (markers and "
+                                      "skeletons are retargeted onto it first)")
     info.set_defaults(func=_info)
 
     for name in ACTION_MODULES:
@@ -47,6 +49,8 @@ def _info(args: argparse.Namespace) -> int:
     from ..motion.read import motion_info
 
     info = motion_info(args.file, skeleton=args.skeleton)
+    if args.model:
+        info["contact_phases"] = contact_phases(args.file, args.model, skeleton=args.skeleton)
     if args.json:
         print(json.dumps(info, indent=2))
         return 0
@@ -65,4 +69,31 @@ def _info(args: argparse.Namespace) -> int:
         print(f"  suspicious  {', '.join(info['suspicious_columns'])}")
     for w in info["warnings"]:
         print(f"  warning: {w}")
+    for ph in info.get("contact_phases", []):
+        print(f"  contact     {ph['point']}: {ph['t_start']:.3f}–{ph['t_end']:.3f} s at "
+              + ", ".join(f"{v:.3f}" for v in ph["footprint"]))
     return 0
+
+
+def contact_phases(path, model_spec, *, skeleton=None) -> list[dict]:
+    """Contact phases of the motion in ``path`` on the model: coordinate files
+    directly, markers and skeletons after retargeting."""
+    from pathlib import Path
+
+    from ..model import load_model
+    from ..motion.contacts import detect_contact_phases
+    from ..motion.coordinates import model_coordinates
+    from ..motion.read import read_motion
+    from ..motion.table import CoordinateTable
+
+    model = load_model(model_spec)
+    motion = read_motion(path, **({"skeleton": skeleton} if Path(path).suffix.lower() == ".amc" else {}))
+    if isinstance(motion, CoordinateTable):
+        times, q, _ = model_coordinates(motion, model, allow_extra=True)
+    else:
+        from ..motion.retarget import retarget
+        sized, table, _ = retarget(path, model, skeleton=skeleton)
+        model = sized
+        times, q, _ = model_coordinates(table, model, allow_extra=True)
+    return [{"point": d.point, "t_start": d.t_start, "t_end": d.t_end, "footprint": list(d.footprint)}
+            for d in detect_contact_phases(model, times, q)]

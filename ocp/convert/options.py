@@ -100,7 +100,10 @@ class SolverOptions:
     """method "ipopt" (one symbolic NLP) or "bfgs" (the paper's method).
 
     hessian: "exact" (second derivatives of the SX graph) or "limited-memory".
-    jit: compile the NLP functions to C (pays for itself on big models).
+    jit: compile the NLP functions to C with the system compiler.  Off by
+        default: on the 92-muscle default model one point's Hessian block
+        (~450k SX instructions) takes about 4 minutes to compile at -O1 for a
+        1.9× faster evaluation, which a single conversion never pays back.
     time_cap_s: wall-time limit (BFGS baseline and IPOPT alike).
     """
     method: Literal["ipopt", "bfgs"] = "ipopt"

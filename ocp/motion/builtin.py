@@ -70,6 +70,19 @@ class BuiltinMotion:
 
 
 @dataclass(frozen=True)
+class _Gait:
+    """What makes a recipe a gait cycle: it repeats with the pelvis
+    ``stride_m`` further forward (keyframes are periodic splines, and the
+    motion's values, velocities and accelerations at the end equal those at
+    the start), and its ZMP stays ``zmp_margin_m`` inside the support polygon
+    of the points in contact (or on the segment, when only two are)."""
+    stride_m: float
+    zmp_margin_m: float = 0.01
+    zmp_weight: float = 30.0
+    periodicity_weight: float = 100.0
+
+
+@dataclass(frozen=True)
 class _Recipe:
     description: str
     duration: float
@@ -77,6 +90,9 @@ class _Recipe:
     contacts: tuple[tuple[tuple[str, ...], float, float], ...]  # (points, t0, t1)
     balance: tuple[tuple[str, float, float], ...] = ()  # (side, t0, t1): COM over that foot
     progression: float = 0.0                            # m/s of pelvis_tx (walk)
+    weights: tuple[tuple[str, float], ...] = ()         # tracking weights other than 1
+    smoothing: float = 1e-5                             # weight of the mean squared q̈
+    gait: _Gait | None = None
 
 
 def _stand(t):
@@ -128,33 +144,107 @@ _SIDE_KICK = _Recipe(
     balance=(("l", 0.5, 1.55),),
 )
 
-_T_WALK = 1.1
+# ---------------------------------------------------------------- walking
+# One gait cycle, written in percent of the cycle for the right side in the
+# clinical sign convention (flexion, dorsiflexion, adduction positive); the
+# left side is the same half a cycle later.  Values follow the usual
+# normative descriptions of level walking at a comfortable speed (Perry;
+# Winter): hip 30° at heel strike extending to −10° late in stance, knee 4°
+# at heel strike, 18° loading-response flexion, 63° peak in swing, ankle 0°
+# at heel strike, 9° plantarflexion in loading response, 10° dorsiflexion in
+# terminal stance, 18° plantarflexion just after toe-off.
+_GAIT_SAGITTAL = {
+    "hip_flexion": ((0, 30), (10, 27), (20, 19), (30, 9), (40, 0), (50, -8), (56, -10), (62, -5),
+                    (70, 8), (78, 21), (86, 30), (93, 31)),
+    "knee_flexion": ((0, 4), (7, 12), (15, 18), (25, 13), (35, 6), (42, 5), (50, 12), (56, 25),
+                     (62, 40), (68, 56), (73, 63), (78, 60), (86, 38), (93, 12), (97, 5)),
+    "ankle_angle": ((0, 0), (7, -9), (14, -3), (25, 4), (35, 7), (45, 10), (51, 7), (56, 0),
+                    (62, -14), (66, -18), (72, -10), (80, -3), (90, 0)),
+    # Toe dorsiflexion while the heel rises and the foot rolls over the
+    # metatarsal heads (light weight: the ground decides).
+    "mtp_angle": ((0, 0), (40, 0), (50, 12), (57, 26), (62, 38), (68, 20), (76, 0)),
+    "hip_adduction": ((0, 2), (12, 6), (30, 4), (50, -1), (62, -5), (75, -3), (88, 0)),
+    "hip_rotation": ((0, 0), (50, 0)),
+    "subtalar_angle": ((0, 0), (50, 0)),
+}
+# Pelvis and lumbar: small frontal/transverse motion.  Pelvis list: the
+# swing side drops in loading response; pelvis rotation: the leading side
+# forward at heel strike; the (rigid, armless) trunk counter-rotates and
+# stays upright.
+_GAIT_TRUNK = {
+    "pelvis_tilt": ((0, -3), (12, -4), (30, -2.5), (50, -3), (62, -4), (80, -2.5)),
+    "pelvis_list": ((0, 0), (12, -4), (30, -2), (50, 0), (62, 4), (80, 2)),
+    "pelvis_rotation": tuple((p, 4 * np.cos(2 * np.pi * p / 100)) for p in range(0, 100, 10)),
+    "lumbar_rotation": tuple((p, -2.5 * np.cos(2 * np.pi * p / 100)) for p in range(0, 100, 10)),
+    "lumbar_bending": ((0, 0), (12, 3), (30, 1.5), (50, 0), (62, -3), (80, -1.5)),
+    "lumbar_extension": ((0, 1), (50, 1)),
+}
+_GAIT_WEIGHTS = {"hip_flexion": 1.0, "knee_flexion": 1.0, "ankle_angle": 1.0, "mtp_angle": 0.05,
+                 "hip_adduction": 0.3, "hip_rotation": 0.3, "subtalar_angle": 0.1,
+                 "pelvis_tilt": 0.3, "pelvis_list": 0.3, "pelvis_rotation": 0.3,
+                 "lumbar_rotation": 0.3, "lumbar_bending": 0.3, "lumbar_extension": 0.3}
+# Contact events of the right foot (fractions of the cycle): heel strike at
+# 0, foot flat, heel-off, toe-off; the left foot has them half a cycle later.
+_HEEL_STRIKE, _FOOT_FLAT, _HEEL_OFF, _TOE_OFF = 0.0, 0.08, 0.40, 0.62
+_T_WALK = 1.1      # s: 109 steps/min
+_STRIDE = 1.32     # m: two steps of 0.66 m, 1.2 m/s
+
+
+def _shifted(table, shift: float, sign: float = 1.0):
+    """A periodic keyframe table (percent) half a cycle later, wrapped."""
+    return tuple(sorted(((p + shift) % 100.0, sign * v) for p, v in table))
+
+
+def _periodic_keys(table, duration: float):
+    """Percent table → (t, value) keys over one period, closed (first key
+    repeated one period later) so a periodic spline goes through them."""
+    pts = sorted(table)
+    pts = pts + [(pts[0][0] + 100.0, pts[0][1])]
+    return tuple((p / 100.0 * duration, float(v)) for p, v in pts)
+
+
+def _gait_keys(duration: float) -> dict:
+    keys, weights = {}, {}
+    for joint, table in _GAIT_SAGITTAL.items():
+        sign = -1.0 if joint == "knee_flexion" else 1.0      # OpenSim knee: flexion negative
+        coord = "knee_angle" if joint == "knee_flexion" else joint
+        for side, shift in (("r", 0.0), ("l", 50.0)):
+            keys[f"{coord}_{side}"] = _periodic_keys(_shifted(table, shift, sign), duration)
+            weights[f"{coord}_{side}"] = _GAIT_WEIGHTS[joint]
+    for coord, table in _GAIT_TRUNK.items():
+        keys[coord] = _periodic_keys(table, duration)
+        weights[coord] = _GAIT_WEIGHTS[coord]
+    return keys, tuple(weights.items())
+
+
+def _gait_contacts(duration: float):
+    """Rolling contact: heel points from heel strike to heel-off, metatarsal
+    heads from foot flat to toe-off, the toe tip while the foot is flat."""
+    T = duration
+    out = []
+    for side, shift in (("r", 0.0), ("l", 0.5)):
+        heel, fore = HEELS[side], FORE[side]
+        for pts, a, b in ((heel, _HEEL_STRIKE, _HEEL_OFF), (fore[:2], _FOOT_FLAT, _TOE_OFF),
+                          (fore[2:], _FOOT_FLAT, _HEEL_OFF)):
+            a, b = a + shift, b + shift
+            if b <= 1.0 + 1e-12:
+                out.append((pts, a * T, b * T))
+            else:   # wraps round: the end of this cycle and the start of the next
+                out.append((pts, 0.0, (b - 1.0) * T))
+                out.append((pts, a * T, T))
+    return tuple(out)
+
+
+_WALK_KEYS, _WALK_WEIGHTS = _gait_keys(_T_WALK)
 _WALK = _Recipe(
-    description="one walking cycle at about 1.2 m/s, from right heel strike to the next",
+    description="one level walking cycle at 1.2 m/s (step 0.66 m, 109 steps/min), from right heel "
+                "strike to the next; loops",
     duration=_T_WALK,
-    keys={
-        # Right heel strike at 0, left toe-off 0.11, left heel strike 0.55, right toe-off 0.66.
-        "hip_flexion_r": ((0, 28), (0.16, 25), (0.5, -8), (0.62, -10), (0.8, 18), (0.95, 30), (1.1, 28)),
-        "knee_angle_r": ((0, -3), (0.14, -17), (0.4, -5), (0.6, -35), (0.78, -62), (0.98, -10), (1.1, -3)),
-        "ankle_angle_r": ((0, 0), (0.08, -6), (0.45, 10), (0.6, 0), (0.7, -15), (0.85, 0), (1.1, 0)),
-        "hip_flexion_l": ((0, -8), (0.07, -10), (0.25, 18), (0.4, 30), (0.55, 28), (0.71, 25), (1.05, -8), (1.1, -8)),
-        "knee_angle_l": ((0, -20), (0.05, -35), (0.23, -62), (0.43, -10), (0.55, -3), (0.69, -17), (0.95, -5), (1.1, -20)),
-        "ankle_angle_l": ((0, 5), (0.05, 0), (0.15, -15), (0.3, 0), (0.55, 0), (0.63, -6), (1.0, 10), (1.1, 5)),
-        "lumbar_extension": ((0, -3), (0.55, -3), (1.1, -3)),
-        "pelvis_tilt": ((0, 0), (1.1, 0)),
-        "hip_adduction_r": ((0, 0), (0.2, 4), (0.55, 0), (0.8, -3), (1.1, 0)),
-        "hip_adduction_l": ((0, -3), (0.25, 0), (0.55, 0), (0.75, 4), (1.1, -3)),
-        "hip_rotation_r": _stand(_T_WALK), "hip_rotation_l": _stand(_T_WALK),
-        "subtalar_angle_r": _stand(_T_WALK), "subtalar_angle_l": _stand(_T_WALK),
-        "mtp_angle_r": ((0, 0), (0.55, 0), (0.66, 25), (0.75, 0), (1.1, 0)),
-        "mtp_angle_l": ((0, 5), (0.11, 20), (0.2, 0), (1.1, 5)),
-        "lumbar_bending": _stand(_T_WALK), "lumbar_rotation": _stand(_T_WALK),
-    },
-    contacts=(
-        (HEELS["r"], 0.0, 0.50), (FORE["r"], 0.10, 0.64),
-        (FORE["l"], 0.0, 0.10), (HEELS["l"], 0.55, 1.05), (FORE["l"], 0.65, 1.1),
-    ),
-    progression=1.2,
+    keys=_WALK_KEYS,
+    contacts=_gait_contacts(_T_WALK),
+    progression=_STRIDE / _T_WALK,
+    weights=_WALK_WEIGHTS,
+    gait=_Gait(stride_m=_STRIDE),
 )
 
 RECIPES = {"front-kick": _FRONT_KICK, "side-kick": _SIDE_KICK, "walk": _WALK}
@@ -176,9 +266,11 @@ def _keyframe_curves(recipe: _Recipe, model: Model, times: np.ndarray):
                 kv = np.radians(kv)
             if len(kt) == 2 and kv[0] == kv[1]:
                 target[:, i] = kv[0]
+            elif recipe.gait is not None:
+                target[:, i] = CubicSpline(kt, kv, bc_type="periodic")(times)
             else:
                 target[:, i] = CubicSpline(kt, kv, bc_type="clamped")(times)
-            weight[i] = 1.0
+            weight[i] = dict(recipe.weights).get(c, 1.0)
         else:
             target[:, i] = coord.default_value
             weight[i] = 1e-3
@@ -245,6 +337,72 @@ def make_motion(name: str, model: Model, *, regenerate: bool = False) -> Builtin
     return _make(name, model)
 
 
+def _spline_rows(basis: BSplineBasis, s: np.ndarray, duration: float, d: int) -> ca.DM:
+    """Transposed basis matrix of the d-th time derivative at s, sparse."""
+    return ca.sparsify(ca.DM(basis.matrix(s, d).T / duration ** d), 1e-14)
+
+
+def _zmp_of_spline(sk: Skeleton, Cq, basis: BSplineBasis, s: np.ndarray, duration: float):
+    """ZMP (x, z rows) of the motion at normalised times s, from inverse
+    dynamics on the spline's exact derivatives."""
+    Qs, Qds, Qdds = (ca.mtimes(Cq.T, _spline_rows(basis, s, duration, d)) for d in (0, 1, 2))
+    F, Mo = ground_wrench_expr(sk)
+    zmp = ca.Function("zmp", [sk.q, sk.qd, sk.qdd], [zmp_on_ground(F, Mo)]).map(len(s))(Qs, Qds, Qdds)
+    return zmp[[0, 2], :]
+
+
+def _periodicity_residuals(gait: _Gait, Cq, basis: BSplineBasis, nq: int, i_tx: int) -> list:
+    """End state = start state (values, s-velocities, s-accelerations), the
+    pelvis one stride further forward: the cycle loops seamlessly."""
+    shift = np.zeros(nq)
+    shift[i_tx] = gait.stride_m
+    out = []
+    for d in (0, 1, 2):
+        E = basis.matrix([0.0, 1.0], d)
+        gap = ca.mtimes(Cq.T, ca.DM(E[1] - E[0]))
+        if d == 0:
+            gap = gap - shift
+        out.append(np.sqrt(gait.periodicity_weight) * gap)
+    return out
+
+
+def _support_residuals(gait: _Gait, zmp, FP, active: list[list[int]], fp_values: np.ndarray) -> list:
+    """Penalties that keep the ZMP of frame j inside the support polygon of
+    the contact phases active there (``active[j]``: phase indices).  The
+    polygon's vertices are the footprint unknowns; which of them form the
+    hull, and in what order, is read off ``fp_values`` (a first solution).
+    With two vertices the support is a segment: the ZMP sits on its line,
+    within the margin of its ends."""
+    from scipy.spatial import ConvexHull, QhullError
+    w, m = np.sqrt(gait.zmp_weight), gait.zmp_margin_m
+    out = []
+    for j, ks in enumerate(active):
+        if not ks:
+            continue
+        pts = fp_values[:, ks].T
+        try:
+            hull = [ks[v] for v in ConvexHull(pts).vertices]     # counter-clockwise in (x, z)
+        except (QhullError, ValueError):
+            d = pts - pts.mean(axis=0)
+            t = d @ np.linalg.svd(d, full_matrices=False)[2][0]
+            hull = [ks[int(np.argmin(t))], ks[int(np.argmax(t))]]
+        p = zmp[:, j]
+        if len(hull) == 2:
+            a, b = FP[:, hull[0]], FP[:, hull[1]]
+            e = b - a
+            L = ca.norm_2(e)
+            along = ca.dot(p - a, e) / L
+            normal = (e[0] * (p[1] - a[1]) - e[1] * (p[0] - a[0])) / L
+            out += [w * normal, w * ca.fmin(along - m, 0.0), w * ca.fmin(L - m - along, 0.0)]
+            continue
+        for a_k, b_k in zip(hull, hull[1:] + hull[:1]):
+            a, b = FP[:, a_k], FP[:, b_k]
+            e = b - a
+            inside = (e[0] * (p[1] - a[1]) - e[1] * (p[0] - a[0])) / ca.norm_2(e)
+            out.append(w * ca.fmin(inside - m, 0.0))
+    return out
+
+
 @lru_cache(maxsize=8)
 def _make(name: str, model: Model) -> BuiltinMotion:
     recipe = RECIPES[name]
@@ -274,7 +432,7 @@ def _make(name: str, model: Model) -> BuiltinMotion:
     P, COM = frame(Q)
     # Residuals of one nonlinear least-squares problem (Gauss–Newton friendly).
     res = [ca.vec(ca.repmat(ca.sqrt(ca.DM(weight) / n), 1, n) * (Q - target.T)),
-           ca.vec(Qdd) * np.sqrt(1e-5 / n)]
+           ca.vec(Qdd) * np.sqrt(recipe.smoothing / n)]
     # Footprint targets: point k of frame j sits on the footprint of the phase
     # that covers it (x, z unknown, y = 0).
     nc = len(names)
@@ -320,6 +478,8 @@ def _make(name: str, model: Model) -> BuiltinMotion:
             goal = c_both + ramp * (c_st - c_both)
             res.append(3.0 * (COM[axis, :] - goal).T)
             res.append(3.0 * (zmp[axis, :] - goal[0, sub]).T)
+    if recipe.gait is not None:
+        res += _periodicity_residuals(recipe.gait, Cq, basis, nq, sk.coordinates.index("pelvis_tx"))
     r = ca.vertcat(*res)
     lbx = np.full(x.numel(), -np.inf)
     ubx = np.full(x.numel(), np.inf)
@@ -337,6 +497,17 @@ def _make(name: str, model: Model) -> BuiltinMotion:
     x0[nq * nb:] = fp0
     x0 = np.clip(x0, lbx + 1e-9, ubx - 1e-9)
     xs, info = solve_least_squares(r, x, x0, lbx, ubx)
+    if recipe.gait is not None:
+        # Second pass, from the grounded cycle: add the ZMP-in-support terms
+        # (their polygons are read off the first pass's footprints).
+        active = [[k for k, (p, t0, t1) in enumerate(phases) if t0 - 1e-9 <= t <= t1 + 1e-9]
+                  for t in times]
+        zmp = _zmp_of_spline(sk, Cq, basis, times / recipe.duration, recipe.duration)
+        fp1 = xs[nq * nb:].reshape(2, len(phases), order="F")
+        r = ca.vertcat(r, *_support_residuals(recipe.gait, zmp, FP, active, fp1))
+        print("stage1", info)  # DEBUG
+        xs, info = solve_least_squares(r, x, xs, lbx, ubx, max_iter=500)
+        print("stage2", info)  # DEBUG
     q = B @ xs[:nq * nb].reshape(nb, nq, order="F")
     fps = xs[nq * nb:].reshape(2, len(phases), order="F")
     contacts = []

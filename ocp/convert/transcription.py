@@ -362,8 +362,6 @@ class BSplineCollocation:
         grad_f = ca.mtimes(S.T, ca.vec(GPHI))
         lam_f = ca.MX.sym("lam_f")
         lam_g = ca.MX.sym("lam_g", g.numel())
-        scatter = np.zeros(ng * N, dtype=int)
-        mu_full = ca.MX(ng * N, 1)
         # Place the multipliers of the selected rows back on their points.
         P = ca.DM.triplet(sel_all, list(range(len(sel_all))), ca.DM.ones(len(sel_all)), ng * N, len(sel_all))
         mu_full = ca.mtimes(P, lam_g[:len(sel_all)])
@@ -372,7 +370,6 @@ class BSplineCollocation:
         gl = ca.MX.sym("gl", ny * N)
         second = ca.Function("second_order", [x, gl], [ca.hessian(ca.dot(gl, vecY), x)[0]])
         H = ca.mtimes([S.T, Hblk, S]) + second(x, ca.vec(GL))
-        del scatter
         funcs = {
             "grad_f": ca.Function("nlp_grad_f", [x, p], [f, grad_f], ["x", "p"], ["f", "grad_f_x"]),
             "jac_g": ca.Function("nlp_jac_g", [x, p], [g, jac_g], ["x", "p"], ["g", "jac_g_x"]),

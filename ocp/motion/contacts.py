@@ -27,10 +27,16 @@ from ..physics.skeleton import Skeleton
 
 @dataclass(frozen=True)
 class ContactDetection:
+    """Thresholds of contact detection.  ``belt_velocity`` (x, z in m/s) is
+    the ground's own horizontal velocity — a treadmill belt — against which
+    "still" is measured; ``None`` estimates it: when the points that are low
+    move, in the median, faster than ``speed_m_s``, that median velocity is
+    taken as the belt's."""
     height_m: float = 0.02
     speed_m_s: float = 0.15
     min_duration_s: float = 0.05
     ground_height_m: float = 0.0
+    belt_velocity: tuple[float, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -67,16 +73,30 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
     return runs
 
 
-def detect_contact_phases(model: Model, times, q, settings: ContactDetection | None = None
-                          ) -> list[DetectedPhase]:
+def detect_contact_phases(model: Model, times, q, settings: ContactDetection | None = None,
+                          notes: list[str] | None = None) -> list[DetectedPhase]:
     """Contact phases of each contact point, from coordinates ``q`` (n, nq)
-    in the model's independent-coordinate order."""
+    in the model's independent-coordinate order; what was assumed (a
+    treadmill belt) is appended to ``notes``."""
     st = settings or ContactDetection()
     t = np.asarray(times, float)
     names, pos = contact_point_tracks(model, t, q)
     if len(t) < 2:
         return []
     vel = np.gradient(pos, t, axis=0)
+    belt = st.belt_velocity
+    if belt is None:
+        h = pos[:, :, 1] - st.ground_height_m
+        low = h < np.maximum(0.0, h.min(axis=0)) + st.height_m
+        if low.any():
+            median = np.median(vel[..., [0, 2]][low], axis=0)
+            if np.linalg.norm(median) > st.speed_m_s:
+                belt = (float(median[0]), float(median[1]))
+                if notes is not None:
+                    notes.append(f"the feet move at ({belt[0]:.3g}, {belt[1]:.3g}) m/s (x, z) while "
+                                 "low: a treadmill? contact speed measured against that belt velocity")
+    if belt is not None:
+        vel = vel - np.array([belt[0], 0.0, belt[1]])
     speed = np.linalg.norm(vel, axis=2)
     out: list[DetectedPhase] = []
     dt = float(np.median(np.diff(t)))

@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import json
 import time as _time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Mapping
 

@@ -50,7 +50,6 @@ class BfgsSolver:
         tr = self.tr
         L = tr.layout
         ph = tr.physics.function
-        sk = tr.sk
         q, qd, qdd = (ca.SX.sym(n, L.nq) for n in ("q", "qd", "qdd"))
         z_a = ca.SX.sym("a", L.nm)
         z_u = ca.SX.sym("u", L.na)
@@ -104,7 +103,6 @@ class BfgsSolver:
         r0, M, _ = self.qp_data(Q, Qd, Qdd, np.repeat(scale[:, None], tr.N, 1), ext)
         r0 = np.asarray(r0)
         M = np.asarray(M)
-        nq = tr.layout.nq
         lo = np.concatenate([np.zeros(self.nz_a),
                              [a.min_control for a in tr.model.actuators],
                              np.zeros(self.nz - self.nz_a - self.nz_u)])

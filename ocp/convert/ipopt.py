@@ -116,8 +116,6 @@ class IpoptSolver:
 
 def build_solution(tr: BSplineCollocation, x: np.ndarray, p: np.ndarray, **meta) -> Solution:
     """Evaluate every per-sample quantity of the NLP at ``x``."""
-    from ..physics.balance import zmp_on_ground
-
     terms = tr.nlp["terms"](x, p)
     names = ["J_res", "J_track", "J_effort", "J_actuator", "T", "residual", "f", "contact", "q", "qd", "qdd"]
     v = {n: np.asarray(t) for n, t in zip(names, terms)}

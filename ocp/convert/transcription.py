@@ -34,8 +34,7 @@ import casadi as ca
 import numpy as np
 import scipy.linalg
 
-from ..model.types import GROUND
-from ..motion.bspline import BSplineBasis, SplineTrajectory
+from ..motion.bspline import BSplineBasis
 from ..physics.skeleton import Skeleton
 from .pointwise import PointPhysics
 from .problem import ConversionProblem
@@ -378,7 +377,7 @@ class BSplineCollocation:
         }
         # Per-sample quantities for reports.
         tau_s = ca.DM(self.tau_scale)
-        nq, nm, na, nc = L.nq, L.nm, L.na, L.nc
+        nq, nm, na = L.nq, L.nm, L.na
         Q, Qd, Qdd = Y[:nq, :], Y[nq:2 * nq, :], Y[2 * nq:3 * nq, :]
         scale = p[:L.nm]
         ext = PP[nm:nm + 9 * self.physics.ne, :]
@@ -448,7 +447,6 @@ class BSplineCollocation:
         return L.join({"C": self.capture_coefficients, "T": 1.0, "a": 0.05, "lam": lam, "fp": fp})
 
     def parameters(self, scale=None, ext=None) -> np.ndarray:
-        L = self.layout
         sc = np.array([m.max_force_scale for m in self.model.muscles]) if scale is None else np.asarray(scale, float)
         ex = np.zeros((9 * self.physics.ne, self.N)) if ext is None else np.asarray(ext, float)
         return np.concatenate([sc, self.q_capture.ravel(order="F"), ex.ravel(order="F")])

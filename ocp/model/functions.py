@@ -10,7 +10,7 @@ physics must reproduce OpenSim's numbers, not merely resemble them.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cached_property
 from typing import Any, ClassVar
 

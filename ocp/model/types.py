@@ -20,7 +20,7 @@ change one with :func:`dataclasses.replace` (or the helpers in ``ocp.model``).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cached_property
 from typing import Literal
 

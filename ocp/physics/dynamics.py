@@ -17,7 +17,6 @@ from dataclasses import dataclass
 from typing import Sequence, Union
 
 import casadi as ca
-import numpy as np
 
 from ..errors import ModelError
 from ..model.types import GROUND

@@ -8,7 +8,6 @@ import pytest
 from ocp.convert.options import ContactOptions, ConversionOptions
 from ocp.convert.problem import ContactPhase, ConversionProblem
 from ocp.convert.transcription import BSplineCollocation
-from ocp.model.functions import Linear
 from ocp.model.types import (ContactPoint, CoordinateActuator, GeometryPath, Muscle, PathPoint)
 from ocp.motion.bspline import fit_trajectory
 

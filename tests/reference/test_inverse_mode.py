@@ -4,7 +4,6 @@ larger than OpenSim's own inverse dynamics of the same data."""
 import json
 
 import numpy as np
-import pytest
 
 from ocp.cli.main import main
 from ocp.motion.sto import read_sto

@@ -12,8 +12,9 @@ collocation point, one bounded least-squares problem covers both terms:
 whose residual on the root coordinates is s and elsewhere τ_ext, exactly as
 in the NLP — the same J on the same data.  Because the constraints on z do
 not depend on θ, the envelope theorem gives dJ/dθ = ∂J/∂θ at the optimal z
-(no finite differences unless asked).  The duration is optimised through
-log T (BFGS is unconstrained); contact points in contact are kept on their
+(no finite differences unless asked).  The duration factor is optimised
+through T/T_capture = lo + (hi − lo)(1 + tanh φ)/2, which keeps it inside
+``duration_bounds`` (BFGS is unconstrained; equal bounds fix it); contact points in contact are kept on their
 footprints by a quadratic penalty (weight ``FOOTPRINT_WEIGHT``); joint ranges
 are not enforced, as in the paper.
 """
@@ -68,11 +69,17 @@ class BfgsSolver:
         self.qp_data = ca.Function("qp_data", [q, qd, qdd, scale, ext], [r0, M, cpos]).map(tr.N)
         # J(θ, z*) and its gradient in θ.
         C = ca.MX.sym("C", L.n_coef, L.nq)
-        logT = ca.MX.sym("logT")
+        lo, hi = tr.problem.options.transcription.duration_bounds
+        self.duration_bounds = (lo, hi)
+        self.free_duration = hi > lo
+        # BFGS is unconstrained: the duration factor is lo + (hi − lo)(1 + tanh φ)/2.
+        phi = ca.MX.sym("phi", 1 if self.free_duration else 0)
+        Tf = lo + (hi - lo) * (1 + ca.tanh(phi)) / 2 if self.free_duration else ca.MX(lo)
+        self.duration_factor = ca.Function("Tf", [phi], [Tf])
         Z = ca.MX.sym("Z", self.nz, tr.N)
         P_scale = ca.MX.sym("scale", L.nm)
         P_ext = ca.MX.sym("ext", 9 * tr.physics.ne, tr.N)
-        T = tr.T_capture * ca.exp(logT)
+        T = tr.T_capture * Tf
         B0, B1, B2 = (ca.sparsify(ca.DM(tr.basis.matrix(tr.s, d)), 1e-14) for d in (0, 1, 2))
         Q = ca.mtimes(C.T, B0.T)
         Qd = ca.mtimes(C.T, B1.T) / T
@@ -80,7 +87,7 @@ class BfgsSolver:
         rho_fn = ca.Function("rho", [q, qd, qdd, z, scale, ext], [rho, cpos]).map(tr.N)
         R, CP = rho_fn(Q, Qd, Qdd, Z, ca.repmat(P_scale, 1, tr.N), P_ext)
         w = ca.DM(tr.w).T
-        J = ca.exp(logT) * ca.mtimes(w, ca.sum1(R ** 2).T)
+        J = Tf * ca.mtimes(w, ca.sum1(R ** 2).T)
         pen = 0
         self.fp_idx, self.fp_target = [], []
         for j in range(tr.N):
@@ -91,7 +98,7 @@ class BfgsSolver:
         if self.fp_idx:
             d = ca.vec(CP)[self.fp_idx] - ca.DM(self.fp_target)
             pen = FOOTPRINT_WEIGHT * ca.sumsqr(d) / tr.N
-        theta = ca.vertcat(ca.vec(C), logT)
+        theta = ca.vertcat(ca.vec(C), phi)
         total = J + pen
         self.objective = ca.Function("J", [theta, Z, P_scale, P_ext], [total, ca.gradient(total, theta), J, pen])
         self.kinematics = ca.Function("kin", [theta], [Q, Qd, Qdd])
@@ -130,7 +137,13 @@ class BfgsSolver:
         grad_mode = gradient or opts.bfgs_gradient
         sc = np.array([m.max_force_scale for m in tr.model.muscles]) if scale is None else np.asarray(scale, float)
         ex = np.zeros((9 * tr.physics.ne, tr.N)) if ext is None else ext
-        th0 = np.concatenate([tr.capture_coefficients.ravel(order="F"), [0.0]]) if theta0 is None else theta0
+        if theta0 is None:
+            th0 = tr.capture_coefficients.ravel(order="F")
+            if self.free_duration:
+                lo, hi = self.duration_bounds
+                th0 = np.concatenate([th0, [np.arctanh(np.clip(2 * (1 - lo) / (hi - lo) - 1, -0.999, 0.999))]])
+        else:
+            th0 = theta0
         t_start = time.perf_counter()
         best = {"f": np.inf, "theta": th0.copy(), "evals": 0, "history": []}
 
@@ -179,8 +192,9 @@ class BfgsSolver:
         """Express (θ, z*) as an NLP point so both methods report alike."""
         tr = self.tr
         L = tr.layout
-        C = theta[:-1].reshape((L.n_coef, L.nq), order="F")
-        Tf = float(np.exp(theta[-1]))
+        n_c = L.n_coef * L.nq
+        C = theta[:n_c].reshape((L.n_coef, L.nq), order="F")
+        Tf = float(self.duration_factor(theta[n_c:]))
         a = Z[:self.nz_a]
         u = Z[self.nz_a:self.nz_a + self.nz_u]
         beta = Z[self.nz_a + self.nz_u:]

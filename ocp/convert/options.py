@@ -29,7 +29,7 @@ class Weights:
     """
     residual: float = 1.0e6
     tracking: float = 1.0
-    effort: float = 1.0e-3
+    effort: float = 1.0e-5
     actuator: float = 1.0e-3
     contact: float = 1.0e-3
     footprint: float = 10.0

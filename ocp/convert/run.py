@@ -17,7 +17,7 @@ import numpy as np
 
 from ..config import dump_yaml
 from ..errors import OcpError, SolveError
-from ..io import atomic_write_text, prepare_output_dir
+from ..io import atomic_write_text, check_output_dir, prepare_output_dir
 from ..model.types import Model
 from ..motion.bspline import fit_trajectory
 from ..motion.table import CoordinateTable
@@ -122,7 +122,7 @@ def run_inverse(model: Model, table: CoordinateTable, *, out, external_loads=Non
     from ..motion.coordinates import model_coordinates
     from .ipopt import IpoptSolver
     from .transcription import BSplineCollocation
-    out = prepare_output_dir(out, overwrite=overwrite)
+    check_output_dir(out, overwrite=overwrite)
     wall0 = time.perf_counter()
     times, q, notes = model_coordinates(table, model, t0=t0, t1=t1, fill_missing=fill_missing)
     # Checking a capture means using its own derivatives: a near-interpolating
@@ -157,6 +157,7 @@ def run_inverse(model: Model, table: CoordinateTable, *, out, external_loads=Non
         ev = external_loads.evaluate(t_pts)
         ext = np.vstack([np.vstack([ev[l.name].force.T, ev[l.name].point.T, ev[l.name].torque.T])
                          for l in loads])
+    out = prepare_output_dir(out, overwrite=overwrite)
     solver = IpoptSolver(tr)
     sol = solver.solve(fix_motion=True, ext=ext, mode="inverse")
     sol.stats["build_s"] = solver.build_s
@@ -199,13 +200,14 @@ def load_capture(model: Model, motion: str, *, t0=None, t1=None):
 def run_convert(model: Model, motion: str, *, out, options: ConversionOptions | None = None,
                 overwrite: bool = False, springs=(), gravity=None, t0=None, t1=None,
                 name: str | None = None) -> dict:
-    out = prepare_output_dir(out, overwrite=overwrite)
+    check_output_dir(out, overwrite=overwrite)
     wall0 = time.perf_counter()
     times, q, phases, notes, label = load_capture(model, motion, t0=t0, t1=t1)
     opts = options or ConversionOptions()
     cap = capture_from_samples(model, times, q, transcription=opts.transcription)
     problem = ConversionProblem(model, cap, contacts=phases, springs=tuple(springs), gravity=gravity,
-                                options=opts, name=name or label)
+                                options=opts, name=name or label).checked()
+    out = prepare_output_dir(out, overwrite=overwrite)
     sol, tr = solve_problem(problem)
     wall = time.perf_counter() - wall0
     metrics = write_result(out, sol, problem, {"notes": notes, "wall_total_s": wall, "motion": motion})

@@ -44,13 +44,10 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
     return atomic_write_bytes(path, text.encode("utf-8"))
 
 
-def prepare_output_dir(path: str | os.PathLike, *, overwrite: bool = False,
-                       resume: bool = False, marker: str = "metrics.json") -> Path:
-    """Create ``path`` for a new run.
-
-    A directory that already holds ``marker`` (a finished or started run) is
-    refused with a one-line error unless ``overwrite`` or ``resume`` is set.
-    """
+def check_output_dir(path: str | os.PathLike, *, overwrite: bool = False,
+                     resume: bool = False, marker: str = "metrics.json") -> Path:
+    """Refuse, before any work, an output directory that already holds a run
+    (``marker``) unless ``overwrite`` or ``resume`` is set.  Creates nothing."""
     path = Path(path)
     if path.exists() and not path.is_dir():
         raise OcpError("exists and is not a directory; give a directory for the results",
@@ -58,5 +55,12 @@ def prepare_output_dir(path: str | os.PathLike, *, overwrite: bool = False,
     if path.is_dir() and (path / marker).exists() and not (overwrite or resume):
         raise OcpError(f"already holds a run ({marker}); pass --overwrite to replace it "
                        "or choose another --out", source=path)
+    return path
+
+
+def prepare_output_dir(path: str | os.PathLike, *, overwrite: bool = False,
+                       resume: bool = False, marker: str = "metrics.json") -> Path:
+    """:func:`check_output_dir`, then create the directory."""
+    path = check_output_dir(path, overwrite=overwrite, resume=resume, marker=marker)
     path.mkdir(parents=True, exist_ok=True)
     return path

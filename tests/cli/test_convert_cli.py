@@ -1,0 +1,153 @@
+"""``ocp convert`` and ``ocp inverse``: the result folder, refusing to
+overwrite, one-line errors (exit 2) for bad options, motions and columns, and
+exit 3 for a solve that does not converge."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from ocp.cli.main import main
+from ocp.convert.solution import Solution
+from ocp.motion.sto import read_sto, write_sto
+from ocp.motion.table import CoordinateTable
+from tests.conftest import PROJECT
+
+
+def _run(capsys, *argv):
+    rc = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def _snapshot(folder):
+    return {p.relative_to(folder): (p.read_bytes(), p.stat().st_mtime_ns)
+            for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+def _nothing_written(folder):
+    # The folder may have been created, but nothing may be in it.
+    return not folder.exists() or not any(folder.iterdir())
+
+
+@pytest.fixture(scope="module")
+def kick_run(tmp_path_factory):
+    """One real ``python -m ocp convert`` in a subprocess."""
+    out = tmp_path_factory.mktemp("cli") / "kick"
+    proc = subprocess.run([sys.executable, "-m", "ocp", "convert", "default", "front-kick", "--out", str(out)],
+                          cwd=PROJECT, capture_output=True, text=True, timeout=600)
+    return out, proc
+
+
+def test_convert_writes_a_result_folder(kick_run):
+    out, proc = kick_run
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stderr == ""
+    summary = json.loads(proc.stdout)  # one JSON line
+    assert summary["converged"] is True and summary["out"] == str(out)
+    assert sorted(p.name for p in out.iterdir()) == [
+        "metrics.json", "motion.mot", "options.yaml", "problem.json", "solution"]
+    assert sorted(p.name for p in (out / "solution").iterdir()) == ["solution.json", "solution.npz"]
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["converged"] is True
+    assert (metrics["n_coordinates"], metrics["n_muscles"]) == (23, 92)
+    problem = json.loads((out / "problem.json").read_text())
+    assert problem["motion"] == "front-kick" and problem["contacts"]
+
+
+def test_motion_mot_has_degrees_and_metres(kick_run):
+    out, _ = kick_run
+    sol = Solution.load(out / "solution")
+    table = read_sto(out / "motion.mot")
+    assert table.in_degrees and table.labels == sol.coordinates
+    q = sol.trajectory().q(table.time)
+    rot = np.array(sol.rotational)
+    assert not rot.all()  # pelvis translations are metres
+    np.testing.assert_allclose(table.data[:, rot], np.degrees(q[:, rot]), atol=1e-9)
+    np.testing.assert_allclose(table.data[:, ~rot], q[:, ~rot], atol=1e-12)
+
+
+def test_existing_run_is_refused_and_left_untouched(kick_run, capsys):
+    out, proc = kick_run
+    assert proc.returncode == 0
+    before = _snapshot(out)
+    rc, stdout, stderr = _run(capsys, "convert", "default", "front-kick", "--out", out)
+    assert rc == 2 and stdout == ""
+    assert stderr.count("\n") == 1 and stderr.startswith("ocp: error: ")
+    assert str(out) in stderr and "--overwrite" in stderr
+    assert _snapshot(out) == before
+
+
+@pytest.mark.parametrize("text, names", [
+    ("solver: {max_iterations: 3\n", ["line 2"]),                               # malformed YAML
+    ("solver:\n  hesian: exact\n", ["solver.hesian", "line 2", "hessian"]),      # unknown key
+    ("solver: {hesian: exact}\n", ["solver.hesian", "line 1"]),
+    ("transcription:\n  n_spans: many\n", ["transcription.n_spans", "line 2"]),  # wrong type
+    ("solver:\n  hessian: exakt\n", ["solver.hessian", "line 2", "limited-memory"]),
+    ("- just\n- a list\n", ["mapping"]),
+], ids=["malformed", "unknown-key", "unknown-key-flow", "wrong-type", "bad-choice", "not-a-mapping"])
+def test_bad_options_are_one_line_and_write_nothing(tmp_path, capsys, text, names):
+    opts = tmp_path / "run.yaml"
+    opts.write_text(text)
+    out = tmp_path / "out"
+    rc, stdout, stderr = _run(capsys, "convert", "default", "front-kick", "--out", out, "--options", opts)
+    assert rc == 2 and stdout == ""
+    assert stderr.count("\n") == 1 and stderr.startswith(f"ocp: error: {opts}: ")
+    for name in names:
+        assert name in stderr, (name, stderr)
+    assert not out.exists()
+
+
+def test_missing_options_file(tmp_path, capsys):
+    rc, _, stderr = _run(capsys, "convert", "default", "front-kick", "--out", tmp_path / "out",
+                         "--options", tmp_path / "nope.yaml")
+    assert rc == 2 and stderr.count("\n") == 1 and "nope.yaml" in stderr and "not found" in stderr
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("motion", ["back-flip", "missing.mot"])
+def test_unknown_motion_is_one_line(tmp_path, capsys, motion):
+    out = tmp_path / "out"
+    arg = motion if motion == "back-flip" else tmp_path / motion
+    rc, stdout, stderr = _run(capsys, "convert", "default", arg, "--out", out)
+    assert rc == 2 and stdout == ""
+    assert stderr.count("\n") == 1 and str(arg) in stderr
+    assert "front-kick" in stderr  # names the built-in motions
+    assert _nothing_written(out)
+
+
+def test_inverse_names_the_missing_columns(tmp_path, capsys):
+    from ocp.model import load_model
+    coords = list(load_model("default").independent_coordinates)
+    kept = [c for c in coords if c not in ("knee_angle_r", "ankle_angle_l")]
+    t = np.linspace(0.0, 0.5, 11)
+    path = tmp_path / "partial.mot"
+    write_sto(path, CoordinateTable(time=t, labels=tuple(kept), data=np.zeros((11, len(kept)))))
+    out = tmp_path / "out"
+    rc, stdout, stderr = _run(capsys, "inverse", "default", path, "--out", out)
+    assert rc == 2 and stdout == ""
+    assert stderr.count("\n") == 1 and str(path) in stderr
+    assert "missing columns" in stderr and "knee_angle_r" in stderr and "ankle_angle_l" in stderr
+    assert _nothing_written(out)
+
+
+def test_inverse_of_a_missing_file(tmp_path, capsys):
+    rc, _, stderr = _run(capsys, "inverse", "default", tmp_path / "none.mot", "--out", tmp_path / "out")
+    assert rc == 2 and stderr.count("\n") == 1 and "none.mot" in stderr
+
+
+def test_solve_that_does_not_converge_exits_3_and_keeps_the_iterate(tmp_path, capsys):
+    opts = tmp_path / "one.yaml"
+    opts.write_text("solver:\n  max_iterations: 1\n")
+    out = tmp_path / "out"
+    rc, stdout, stderr = _run(capsys, "convert", "default", "front-kick", "--out", out, "--options", opts)
+    assert rc == 3 and stdout == ""
+    assert stderr.count("\n") == 1 and "did not converge" in stderr and str(out) in stderr
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["converged"] is False and metrics["status"] == "Maximum_Iterations_Exceeded"
+    assert metrics["iterations"] == 1
+    assert Solution.load(out / "solution").converged is False
+    assert (out / "motion.mot").is_file()

@@ -43,6 +43,7 @@ import math
 
 import numpy as np
 
+from .rotations import xyz_matrix
 from .types import ContactPoint, Joint, Model
 
 SOLE_DEPTH = 0.2      # sole plane below the calcaneus origin, in units of L
@@ -100,13 +101,6 @@ def _mtp_joint(model: Model, side: str) -> Joint | None:
     return joint
 
 
-def _rotation_xyz(angles) -> np.ndarray:
-    out = np.eye(3)
-    for k, a in enumerate(angles):
-        out = out @ _axis_rotation(np.eye(3)[k], a)
-    return out
-
-
 def _axis_rotation(axis, angle) -> np.ndarray:
     axis = np.asarray(axis, float)
     axis = axis / np.linalg.norm(axis)
@@ -126,8 +120,8 @@ def _to_child(model: Model, joint: Joint, p_parent) -> tuple[float, float, float
             r_fm = r_fm @ _axis_rotation(ax.axis, value)
         else:
             p_fm = p_fm + value * np.asarray(ax.axis, float) / np.linalg.norm(ax.axis)
-    r_pf = _rotation_xyz(joint.parent.orientation)
-    r_cm = _rotation_xyz(joint.child.orientation)
+    r_pf = xyz_matrix(joint.parent.orientation)
+    r_cm = xyz_matrix(joint.child.orientation)
     p_f = r_pf.T @ (np.asarray(p_parent) - np.asarray(joint.parent.translation))
     p_m = r_fm.T @ (p_f - p_fm)
     p_c = np.asarray(joint.child.translation) + r_cm @ p_m

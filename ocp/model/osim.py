@@ -47,6 +47,7 @@ import numpy as np
 
 from ..errors import ModelError, OcpError
 from . import functions as fn
+from .rotations import xyz_angles, xyz_matrix
 from .types import (GROUND, Body, ConditionalPathPoint, ContactPoint, Coordinate,
                     CoordinateActuator, CoordinateCoupler, FunctionPath, GeometryPath, Ignored,
                     Joint, Marker, Model, MovingPathPoint, Muscle, Offset, PathPoint, PathWrap,
@@ -368,33 +369,14 @@ def _wrapped_function(wrapper: _Node) -> fn.Function:
 
 # ====================================================================== rotations
 
-def _rotation_xyz(angles) -> np.ndarray:
-    """Body-fixed X-Y-Z rotation matrix (OpenSim orientation / xyz_body_rotation)."""
-    a, b, c = angles
-    ca_, sa = math.cos(a), math.sin(a)
-    cb, sb = math.cos(b), math.sin(b)
-    cc, sc = math.cos(c), math.sin(c)
-    rx = np.array([[1, 0, 0], [0, ca_, -sa], [0, sa, ca_]])
-    ry = np.array([[cb, 0, sb], [0, 1, 0], [-sb, 0, cb]])
-    rz = np.array([[cc, -sc, 0], [sc, cc, 0], [0, 0, 1]])
-    return rx @ ry @ rz
-
-
-def _xyz_angles(r: np.ndarray) -> tuple[float, float, float]:
-    b = math.asin(max(-1.0, min(1.0, r[0, 2])))
-    a = math.atan2(-r[1, 2], r[2, 2])
-    c = math.atan2(-r[0, 1], r[0, 0])
-    return (float(a), float(b), float(c))
-
-
 def _compose(outer: Offset, translation, orientation) -> Offset:
     """Frame given relative to ``outer`` (itself fixed on a body), relative to the body."""
     if not any(outer.translation) and not any(outer.orientation):
         return Offset(outer.body, tuple(translation), tuple(orientation))
-    r_outer = _rotation_xyz(outer.orientation)
+    r_outer = xyz_matrix(outer.orientation)
     t = np.asarray(outer.translation) + r_outer @ np.asarray(translation)
-    r = r_outer @ _rotation_xyz(orientation)
-    return Offset(outer.body, tuple(float(v) for v in t), _xyz_angles(r))
+    r = r_outer @ xyz_matrix(orientation)
+    return Offset(outer.body, tuple(float(v) for v in t), xyz_angles(r))
 
 
 def _abs_path(text: str, owner: str) -> str | None:
@@ -632,7 +614,7 @@ class _ModelReader:
         off = self.frame(text, owner, where)
         if not any(off.translation) and not any(off.orientation):
             return off.body, tuple(location)
-        p = np.asarray(off.translation) + _rotation_xyz(off.orientation) @ np.asarray(location)
+        p = np.asarray(off.translation) + xyz_matrix(off.orientation) @ np.asarray(location)
         return off.body, tuple(float(v) for v in p)
 
     def coordinate(self, text: str, owner: str, where: _Node) -> str:
@@ -992,7 +974,7 @@ class _ModelReader:
             elif g.tag == "ContactHalfSpace":
                 off = self.frame(g.text("socket_frame"), path, g)
                 loc = g.floats("location", 3, (0.0, 0.0, 0.0))
-                r = _rotation_xyz(g.floats("orientation", 3, (0.0, 0.0, 0.0)))
+                r = xyz_matrix(g.floats("orientation", 3, (0.0, 0.0, 0.0)))
                 inward = r[:, 0]  # the half-space is x > 0 of its frame
                 if off.body != GROUND or any(off.translation) or abs(loc[1]) > 1e-12 \
                         or np.linalg.norm(inward - np.array([0.0, -1.0, 0.0])) > 1e-9:

@@ -42,6 +42,7 @@ import numpy as np
 
 from ..errors import ModelError
 from .functions import Constant, Multiplier
+from .rotations import xyz_matrix
 from .types import GROUND, Body, GeometryPath, Model, MovingPathPoint, Muscle, WrapObject
 
 Vec3 = tuple[float, float, float]
@@ -93,8 +94,7 @@ def _tuple(v) -> Vec3:
 
 
 def _rot_xyz(angles) -> np.ndarray:
-    from ..physics.spatial import euler_xyz
-    return euler_xyz(angles)
+    return xyz_matrix(angles)
 
 
 def _stretch(s: np.ndarray, direction: np.ndarray) -> float:

@@ -6,6 +6,8 @@ from typing import Sequence
 import casadi as ca
 import numpy as np
 
+from ..model.rotations import xyz_matrix
+
 Frame = tuple[ca.SX, ca.SX]  # (R, p): v_parent = R v_child + p
 
 
@@ -35,14 +37,7 @@ def axis_angle(axis: Sequence[float], angle) -> ca.SX:
 
 def euler_xyz(angles: Sequence[float]) -> np.ndarray:
     """Body-fixed X-Y-Z rotation (OpenSim frame orientations, wrap objects)."""
-    a, b, c = angles
-    ca_, sa = np.cos(a), np.sin(a)
-    cb, sb = np.cos(b), np.sin(b)
-    cc, sc = np.cos(c), np.sin(c)
-    rx = np.array([[1, 0, 0], [0, ca_, -sa], [0, sa, ca_]])
-    ry = np.array([[cb, 0, sb], [0, 1, 0], [-sb, 0, cb]])
-    rz = np.array([[cc, -sc, 0], [sc, cc, 0], [0, 0, 1]])
-    return rx @ ry @ rz
+    return xyz_matrix(angles)
 
 
 def compose(a: Frame, b: Frame) -> Frame:

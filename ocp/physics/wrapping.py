@@ -99,6 +99,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import ModelError
+from ..model.rotations import xyz_matrix
 from ..model.types import WrapObject
 
 ON_OFF_WIDTH = 0.01        # rad of unit-circle arc angle (total band, centred on θ = 0)
@@ -427,9 +428,4 @@ def surface_for(obj: WrapObject) -> Surface:
 
 def rotation_xyz(angles) -> np.ndarray:
     """Body-fixed X-Y-Z rotation (OpenSim xyz_body_rotation)."""
-    cx, cy, cz = np.cos(angles)
-    sx, sy, sz = np.sin(angles)
-    rx = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
-    ry = np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
-    rz = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
-    return rx @ ry @ rz
+    return xyz_matrix(angles)

@@ -15,8 +15,11 @@ not depend on θ, the envelope theorem gives dJ/dθ = ∂J/∂θ at the optimal 
 (no finite differences unless asked).  The duration factor is optimised
 through T/T_capture = lo + (hi − lo)(1 + tanh φ)/2, which keeps it inside
 ``duration_bounds`` (BFGS is unconstrained; equal bounds fix it); contact points in contact are kept on their
-footprints by a quadratic penalty (weight ``FOOTPRINT_WEIGHT``); joint ranges
-are not enforced, as in the paper.
+footprints by the NLP's footprint penalty (``weights.footprint``) and the
+ground reactions carry the NLP's contact regulariser, so that BFGS minimises
+exactly the objective of IPOPT with ``objective: paper`` and
+``contact.footprints: penalty``; joint ranges are not enforced, as in the
+paper.
 """
 from __future__ import annotations
 
@@ -27,9 +30,8 @@ import numpy as np
 from scipy.optimize import lsq_linear, minimize
 
 from .solution import Solution
-from .transcription import BSplineCollocation
+from .transcription import FOOTPRINT_UNIT_M, BSplineCollocation
 
-FOOTPRINT_WEIGHT = 1.0e4  # per m² of footprint error, relative to the scaled J
 
 
 class _TimeUp(Exception):
@@ -88,18 +90,27 @@ class BfgsSolver:
         R, CP = rho_fn(Q, Qd, Qdd, Z, ca.repmat(P_scale, 1, tr.N), P_ext)
         w = ca.DM(tr.w).T
         J = Tf * ca.mtimes(w, ca.sum1(R ** 2).T)
+        # The NLP's own regularisers, so both methods minimise one objective:
+        # the footprint penalty, and the contact-force term of the inner problem.
         pen = 0
-        self.fp_idx, self.fp_target = [], []
+        idx, target, wts = [], [], []
         for j in range(tr.N):
             for k in np.flatnonzero(tr.active[j]):
                 for ax in range(3):
-                    self.fp_idx.append(j * 3 * L.nc + 3 * k + ax)
-                    self.fp_target.append(tr.footprint[j, k, ax])
-        if self.fp_idx:
-            d = ca.vec(CP)[self.fp_idx] - ca.DM(self.fp_target)
-            pen = FOOTPRINT_WEIGHT * ca.sumsqr(d) / tr.N
+                    idx.append(j * 3 * L.nc + 3 * k + ax)
+                    target.append(tr.footprint[j, k, ax])
+                    wts.append(tr.w[j])
+        if idx:
+            d = ca.vec(CP)[idx] - ca.DM(target)
+            pen = (tr.problem.options.weights.footprint / FOOTPRINT_UNIT_M ** 2
+                   * ca.dot(ca.DM(wts), d ** 2))
+        self.contact_weight = tr.problem.options.weights.contact / max(L.nc, 1)
+        self.edge_block = np.kron(np.eye(L.nc), self.edges)          # λ̃ = E β, (3nc × 4nc)
+        first = L.nm + L.na
+        lam_all = ca.mtimes(ca.DM(self.edge_block), Z[first:, :]) if L.nc else ca.MX(0, tr.N)
+        reg = self.contact_weight * ca.mtimes(w, ca.sum1(lam_all ** 2).T) if L.nc else 0
         theta = ca.vertcat(ca.vec(C), phi)
-        total = J + pen
+        total = J + reg + pen
         self.objective = ca.Function("J", [theta, Z, P_scale, P_ext], [total, ca.gradient(total, theta), J, pen])
         self.kinematics = ca.Function("kin", [theta], [Q, Qd, Qdd])
 
@@ -118,6 +129,9 @@ class BfgsSolver:
                              np.full(self.nz - self.nz_a - self.nz_u, np.inf)])
         Z = np.zeros((self.nz, tr.N))
         first = self.nz_a + self.nz_u
+        n_c = tr.layout.n_coef * tr.layout.nq
+        # min Tf‖ρ‖² + c‖λ̃‖²  ≡  min ‖ρ‖² + (c/Tf)‖E β‖²: the regulariser as extra rows.
+        reg_rows = np.sqrt(self.contact_weight / float(self.duration_factor(theta[n_c:]))) * self.edge_block
         for j in range(tr.N):
             Mj = M[:, j * self.nz:(j + 1) * self.nz]
             # Ground reaction only at contact points on the ground.
@@ -125,8 +139,15 @@ class BfgsSolver:
                                                        for k in np.flatnonzero(tr.active[j])])
             cols = cols.astype(int)
             if cols.size:
-                Z[cols, j] = lsq_linear(Mj[:, cols], r0[:, j], bounds=(lo[cols], hi[cols]),
-                                        method="bvls").x
+                A = Mj[:, cols]
+                b = r0[:, j]
+                if tr.layout.nc:
+                    R = np.zeros((reg_rows.shape[0], cols.size))
+                    on = cols >= first
+                    R[:, on] = reg_rows[:, cols[on] - first]
+                    A = np.vstack([A, R])
+                    b = np.concatenate([b, np.zeros(reg_rows.shape[0])])
+                Z[cols, j] = lsq_linear(A, b, bounds=(lo[cols], hi[cols]), method="bvls").x
         return Z
 
     def solve(self, *, scale=None, ext=None, theta0=None, time_cap_s: float | None = None,

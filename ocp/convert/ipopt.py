@@ -131,7 +131,8 @@ def build_solution(tr: BSplineCollocation, x: np.ndarray, p: np.ndarray, **meta)
         fy = lam[j, :, 1].sum() if nc else 0.0
         cop[j] = (lam[j, :, 1] @ cpos[j] / fy) if fy > 1e-6 else np.nan
     J_res_si = T * float(np.sum(tr.w * np.sum(tau_ext ** 2, axis=1)))
-    objective = {"J": J_res_si, "J_scaled": float(v["J_res"].squeeze()), "tracking": float(v["J_track"].squeeze()),
+    objective = {"J": J_res_si, "J_scaled": float(v["J_res"].squeeze()),
+                 "total": float(tr.objective_function(x, p)), "tracking": float(v["J_track"].squeeze()),
                  "effort": float(v["J_effort"].squeeze()), "actuator": float(v["J_actuator"].squeeze())}
     sk = tr.sk
     return Solution(

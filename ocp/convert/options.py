@@ -84,11 +84,13 @@ class MuscleOptions:
 
 @dataclass(frozen=True)
 class ContactOptions:
-    """Ground contact: μ of the friction pyramid, and whether footprints stay
-    where the capture put them ("fixed", the paper's constraint) or may move
-    as a whole but stay still while in contact ("free")."""
+    """Ground contact: μ of the friction pyramid, and the footprints: "fixed"
+    where the capture put them (the paper's constraint; hard constraints once
+    per span plus the footprint penalty), "free" (they may move but stay still
+    while in contact), or "penalty" (only the penalty — what the paper's BFGS
+    can do, so the two methods can be compared on one objective)."""
     friction: float = 0.8
-    footprints: Literal["fixed", "free"] = "fixed"
+    footprints: Literal["fixed", "free", "penalty"] = "fixed"
 
     def __post_init__(self):
         if self.friction <= 0:

@@ -188,7 +188,7 @@ class BSplineCollocation:
         an independent subset at the capture pose (pivoted QR), at the
         points of :attr:`footprint_point`."""
         rows: list[tuple[int, int, int]] = []
-        if not self.contact_points:
+        if not self.contact_points or self.problem.options.contact.footprints == "penalty":
             return rows
         q_sym = self.sk.q
         poses = self.sk.body_poses(q_sym)
@@ -295,7 +295,7 @@ class BSplineCollocation:
         scale = p[:nm]
         qcap = ca.reshape(p[nm:nm + L.nq * self.N], L.nq, self.N)
         ext = ca.reshape(p[nm + L.nq * self.N:], 9 * ne, self.N)
-        fixed = self.problem.options.contact.footprints == "fixed"
+        fixed = self.problem.options.contact.footprints in ("fixed", "penalty")
         fp = self.footprint.reshape(self.N, 3 * L.nc).T if L.nc else np.zeros((0, self.N))
         fp_on = self.active.T.astype(float) if (L.nc and fixed) else np.zeros((L.nc, self.N))
         PP = ca.vertcat(ca.repmat(scale, 1, self.N), ext, qcap, ca.DM(self.w).T, ca.DM(fp), ca.DM(fp_on))
@@ -396,6 +396,11 @@ class BSplineCollocation:
                                          "residual", "f", "contact", "q", "qd", "qdd"])
         return {"x": x, "p": p, "f": f, "g": g, "lbg": np.concatenate(lbg), "ubg": np.concatenate(ubg),
                 "terms": terms, "derivatives": funcs, "n_pointwise_rows": len(sel)}
+
+    @cached_property
+    def objective_function(self) -> ca.Function:
+        """The NLP's objective f(x, p): what every method minimises."""
+        return ca.Function("objective", [self.nlp["x"], self.nlp["p"]], [self.nlp["f"]])
 
     # ------------------------------------------------------------------ bounds and guesses
     def bounds(self, *, fix_motion: bool = False) -> tuple[np.ndarray, np.ndarray]:

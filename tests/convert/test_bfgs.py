@@ -163,3 +163,32 @@ def test_ipopt_time_cap_is_reported_not_converged():
     sol = IpoptSolver(tr, SolverOptions(time_cap_s=0.05, max_iterations=100000)).solve()
     assert sol.status == "Maximum_WallTime_Exceeded"
     assert sol.converged is False and sol.metrics()["converged"] is False
+
+
+def test_bfgs_minimises_the_nlp_paper_objective_exactly():
+    """At any θ, the BFGS objective (J + contact regulariser + footprint
+    penalty at the inner optimum) equals the NLP's objective f at the point
+    built from (θ, z*): one objective for both methods."""
+    import dataclasses
+
+    from ocp.convert.bfgs import BfgsSolver
+    from ocp.convert.options import ContactOptions
+
+    from ..analytic.test_nlp_derivatives import small_problem
+
+    tr0 = small_problem("fixed", "paper")
+    opts = dataclasses.replace(tr0.problem.options, contact=ContactOptions(footprints="penalty"))
+    from ocp.convert.transcription import BSplineCollocation
+    tr = BSplineCollocation(dataclasses.replace(tr0.problem, options=opts))
+    solver = BfgsSolver(tr)
+    rng = np.random.default_rng(5)
+    sc = np.array([m.max_force_scale for m in tr.model.muscles])
+    ext = np.zeros((0, tr.N))
+    for _ in range(3):
+        theta = np.concatenate([tr.capture_coefficients.ravel(order="F") + 0.02 * rng.standard_normal(
+            tr.capture_coefficients.size), [0.3 * rng.standard_normal()]])
+        Z = solver._inner(theta, sc, ext)
+        total = float(solver.objective(theta, Z, sc, ext)[0])
+        p = tr.parameters(sc, ext)
+        x = solver._to_nlp_x(theta, Z, p)
+        assert float(tr.objective_function(x, p)) == pytest.approx(total, rel=1e-9, abs=1e-14)

@@ -99,13 +99,12 @@ def solve_problem(problem: ConversionProblem, *, initialize: str = "inverse"):
     warm = None
     if initialize == "inverse":
         # The capture's own muscle forces and ground reactions (kinematics
-        # held) start the full problem, multipliers included; the motion's
-        # bound multipliers belong to the fixed problem and are dropped.
+        # held) start the full problem.  Only the point: its multipliers belong
+        # to the fixed problem, and a full warm start (small barrier) was
+        # measured slower from an infeasible capture (weak kick: 143 against
+        # 97 iterations) and no faster from a feasible one.
         first = solver.solve(fix_motion=True)
-        lam_x = first.warm.lam_x.copy()
-        for block in ("C", "T"):
-            lam_x[tr.layout.slices[block][0]] = 0.0
-        warm = WarmStart(first.warm.x, lam_x, first.warm.lam_g)
+        warm = WarmStart(first.warm.x)
     sol = solver.solve(warm=warm)
     sol.stats["build_s"] = solver.build_s
     if initialize == "inverse":

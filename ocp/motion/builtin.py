@@ -5,10 +5,8 @@ Each motion is made by the project itself, in two steps:
 1. **Keyframes** of the model's coordinates (degrees, at given times, written
    below) are interpolated by cubic splines with zero end velocities.  The
    timing and ranges follow the usual descriptions of the movements: a
-   standing front kick (chamber, snap, retract, ~1.3 s), a side kick
-   (hip abduction with the trunk leaning away, ~1.4 s) and one walking cycle
-   at about 1.2 m/s (hip 30°…−10°, knee peaking near 60° in swing, ankle
-   10°…−15°, 1.1 s).
+   standing front kick (chamber, snap, retract, ~1.3 s) and a side kick
+   (hip abduction with the trunk leaning away, ~1.4 s).
 2. **Grounding**: one least-squares problem over the whole clip (CasADi +
    IPOPT) stays close to the keyframes while holding each contact point in
    its stated phases on a footprint on the ground plane (footprints are
@@ -17,8 +15,46 @@ Each motion is made by the project itself, in two steps:
    conversion starts near a feasible motion).  Pelvis coordinates carry a
    small tracking weight: the feet decide where the pelvis is.
 
+**The walk** is one gait cycle, right heel strike to the next (1.1 s, 109
+steps/min, stride 1.32 m, 1.2 m/s), made the same way with these differences
+(:func:`_make_gait`):
+
+* Keyframes are written in percent of the cycle for the right leg in the
+  clinical convention (``_GAIT_SAGITTAL``: hip 30° at heel strike to −10°
+  at 52 %, knee 2° → 19° loading response → 62° at 72 %, ankle 0° → −9° →
+  10° in late stance → −18° after toe-off, after the usual normative curves)
+  and repeated half a cycle later for the left; pelvis tilt −6° (so the
+  thigh swings about 24° forward to 18° back), ±4° list and rotation, the
+  armless trunk counter-rotating and upright (``_GAIT_TRUNK``).  They are
+  periodic splines, and frontal/transverse angles, toes and subtalar joints
+  carry lower weights than the sagittal ones (``_GAIT_WEIGHTS``).
+* Rolling contact (``_gait_contacts``): heel points from heel strike to
+  heel-off (36 %), metatarsal heads from foot flat (14 %) to 57 %, the toe
+  tip while the foot is flat and again from 57 % to toe-off (62 %), so the
+  support rolls heel → forefoot → toe; double support 0–12 % and 50–62 %.
+  Three facts of the model and the spline decide these: the toe tip cannot
+  stay put while the foot turns about the metatarsal heads (the toe joint
+  axis is 24° off their line), so it rejoins for the final pivot; and a
+  foot at rest over part of a spline span is at rest over all of it, so
+  the phase boundaries that start or end a rest sit on knots (1/14 of the
+  cycle), and the heel rocker gets two spans.
+* The stride is an unknown held near its target; the pelvis progresses at
+  stride/cycle; values, velocities and accelerations at the end equal those
+  at the start with the pelvis one stride ahead (periodicity residuals), so
+  the clip loops.
+* A second pass adds balance for walking: the ZMP of the motion (inverse
+  dynamics on the spline's exact derivatives, every frame) stays 1 cm inside
+  the support polygon of the points in contact (hull order read off the
+  first pass's footprints; on the segment itself when only two points are
+  down), and among such motions a smooth one is preferred: small swings of
+  the ground force about body weight (the lateral most) and a small free
+  moment, which a foot on two points can resist only by friction.  The raw
+  walk is then close to feasible for the conversion (its inverse solve needs
+  residual forces of a few tenths of a N·m at most frames).
+
 Contact phases are part of the motion (normalised time), so conversions of
-built-in motions need no contact detection.
+built-in motions need no contact detection.  ``tools/make_builtin_motions.py``
+regenerates the stored clips in ``data/`` (the walk takes a few minutes).
 """
 from __future__ import annotations
 
@@ -77,9 +113,14 @@ class _Gait:
     the start), and its ZMP stays ``zmp_margin_m`` inside the support polygon
     of the points in contact (or on the segment, when only two are)."""
     stride_m: float
+    stride_weight: float = 1e4
+    contact_weight: float = 1e3
     zmp_margin_m: float = 0.01
     zmp_weight: float = 30.0
-    periodicity_weight: float = 100.0
+    line_weight: float = 1000.0
+    force_weights: tuple[float, float, float] = (0.03, 0.1, 1.0)   # (ground force − weight)², x y z
+    free_moment_weight: float = 1.0
+    periodicity_weight: float = 1e4
 
 
 @dataclass(frozen=True)
@@ -149,43 +190,59 @@ _SIDE_KICK = _Recipe(
 # clinical sign convention (flexion, dorsiflexion, adduction positive); the
 # left side is the same half a cycle later.  Values follow the usual
 # normative descriptions of level walking at a comfortable speed (Perry;
-# Winter): hip 30° at heel strike extending to −10° late in stance, knee 4°
-# at heel strike, 18° loading-response flexion, 63° peak in swing, ankle 0°
-# at heel strike, 9° plantarflexion in loading response, 10° dorsiflexion in
-# terminal stance, 18° plantarflexion just after toe-off.
+# Winter; Schwartz et al. 2008): hip 30° at heel strike extending to −10°
+# late in stance, knee 2° at heel strike, 19° loading-response flexion, 62°
+# peak in swing, ankle 0° at heel strike, 9° plantarflexion in loading
+# response, 10° dorsiflexion in terminal stance, 18° plantarflexion just
+# after toe-off.
 _GAIT_SAGITTAL = {
-    "hip_flexion": ((0, 30), (10, 27), (20, 19), (30, 9), (40, 0), (50, -8), (56, -10), (62, -5),
-                    (70, 8), (78, 21), (86, 30), (93, 31)),
-    "knee_flexion": ((0, 4), (7, 12), (15, 18), (25, 13), (35, 6), (42, 5), (50, 12), (56, 25),
-                     (62, 40), (68, 56), (73, 63), (78, 60), (86, 38), (93, 12), (97, 5)),
-    "ankle_angle": ((0, 0), (7, -9), (14, -3), (25, 4), (35, 7), (45, 10), (51, 7), (56, 0),
-                    (62, -14), (66, -18), (72, -10), (80, -3), (90, 0)),
+    "hip_flexion": ((0, 30), (6, 29), (12, 25), (20, 17), (28, 8), (36, 0), (44, -6), (52, -10),
+                    (56, -10), (60, -7), (64, 0), (68, 8), (72, 15), (76, 21), (80, 26), (88, 31),
+                    (94, 30.5)),
+    "knee_flexion": ((0, 2), (4, 8), (10, 17), (15, 19), (22, 15), (30, 10), (38, 6), (44, 6),
+                     (50, 11), (56, 22), (60, 33), (64, 45), (68, 57), (72, 62), (76, 60), (80, 53),
+                     (84, 40), (88, 27), (92, 12), (96, 4)),
+    "ankle_angle": ((0, 0), (6, -9), (12, -4), (18, 3), (26, 7), (36, 9), (44, 10), (50, 8),
+                    (54, 3), (58, -6), (62, -15), (65, -18), (70, -12), (76, -4), (82, 1), (88, 1),
+                    (94, 0)),
     # Toe dorsiflexion while the heel rises and the foot rolls over the
     # metatarsal heads (light weight: the ground decides).
-    "mtp_angle": ((0, 0), (40, 0), (50, 12), (57, 26), (62, 38), (68, 20), (76, 0)),
-    "hip_adduction": ((0, 2), (12, 6), (30, 4), (50, -1), (62, -5), (75, -3), (88, 0)),
+    "mtp_angle": ((0, 0), (20, 0), (40, 0), (46, 5), (52, 15), (57, 28), (62, 38), (67, 25), (72, 10),
+                  (78, 2), (84, 0), (92, 0)),
+    "hip_adduction": ((0, -1), (10, 4), (18, 5), (30, 4), (44, 2), (52, 0), (60, -5), (66, -7),
+                      (74, -5), (86, -2)),
     "hip_rotation": ((0, 0), (50, 0)),
     "subtalar_angle": ((0, 0), (50, 0)),
 }
-# Pelvis and lumbar: small frontal/transverse motion.  Pelvis list: the
-# swing side drops in loading response; pelvis rotation: the leading side
-# forward at heel strike; the (rigid, armless) trunk counter-rotates and
-# stays upright.
+# Pelvis and lumbar: small frontal/transverse motion.  The pelvis is tilted
+# forward 6° (so the thigh reaches about 24° forward at heel strike and 18°
+# back late in stance, as in normative data) and the lumbar joint keeps the
+# trunk upright.  Pelvis list: the swing side drops in loading response;
+# pelvis rotation: the leading side forward at heel strike; the (rigid,
+# armless) trunk counter-rotates.
 _GAIT_TRUNK = {
-    "pelvis_tilt": ((0, -3), (12, -4), (30, -2.5), (50, -3), (62, -4), (80, -2.5)),
-    "pelvis_list": ((0, 0), (12, -4), (30, -2), (50, 0), (62, 4), (80, 2)),
+    "pelvis_tilt": ((0, -6), (12, -7), (30, -5), (50, -6), (62, -7), (80, -5)),
+    "pelvis_list": ((0, 0), (8, -3), (14, -4), (24, -3), (34, -1), (50, 0), (58, 3), (64, 4),
+                    (74, 3), (84, 1)),
     "pelvis_rotation": tuple((p, 4 * np.cos(2 * np.pi * p / 100)) for p in range(0, 100, 10)),
     "lumbar_rotation": tuple((p, -2.5 * np.cos(2 * np.pi * p / 100)) for p in range(0, 100, 10)),
-    "lumbar_bending": ((0, 0), (12, 3), (30, 1.5), (50, 0), (62, -3), (80, -1.5)),
-    "lumbar_extension": ((0, 1), (50, 1)),
+    "lumbar_bending": ((0, 0), (8, 2), (14, 3), (24, 2), (34, 1), (50, 0), (58, -2), (64, -3),
+                       (74, -2), (84, -1)),
+    "lumbar_extension": ((0, 4), (50, 4)),
 }
-_GAIT_WEIGHTS = {"hip_flexion": 1.0, "knee_flexion": 1.0, "ankle_angle": 1.0, "mtp_angle": 0.05,
+_GAIT_WEIGHTS = {"hip_flexion": 1.0, "knee_flexion": 2.0, "ankle_angle": 3.0, "mtp_angle": 0.3,
                  "hip_adduction": 0.3, "hip_rotation": 0.3, "subtalar_angle": 0.1,
-                 "pelvis_tilt": 0.3, "pelvis_list": 0.3, "pelvis_rotation": 0.3,
-                 "lumbar_rotation": 0.3, "lumbar_bending": 0.3, "lumbar_extension": 0.3}
-# Contact events of the right foot (fractions of the cycle): heel strike at
-# 0, foot flat, heel-off, toe-off; the left foot has them half a cycle later.
-_HEEL_STRIKE, _FOOT_FLAT, _HEEL_OFF, _TOE_OFF = 0.0, 0.08, 0.40, 0.62
+                 "pelvis_tilt": 1.0, "pelvis_list": 0.5, "pelvis_rotation": 0.5,
+                 "lumbar_rotation": 0.5, "lumbar_bending": 1.0, "lumbar_extension": 1.0,
+                 "pelvis_tx": 30.0}
+# Contact events of the right foot (fractions of the cycle): heel strike,
+# foot flat, heel-off, the metatarsal heads lifting (the foot then pivots on
+# the toe tip) and toe-off; the left foot has them half a cycle later.  The
+# first four sit on knots of the motion's spline (1/14 of the cycle apart):
+# a foot that is still over part of a span is still over all of it, so a
+# phase boundary inside a span acts at the span's end anyway, and a heel
+# rocker squeezed into one span would need a 1000°/s foot rotation.
+_HEEL_STRIKE, _FOOT_FLAT, _HEEL_OFF, _METATARSALS_OFF, _TOE_OFF = 0.0, 2 / 14, 5 / 14, 8 / 14, 0.62
 _T_WALK = 1.1      # s: 109 steps/min
 _STRIDE = 1.32     # m: two steps of 0.66 m, 1.2 m/s
 
@@ -203,7 +260,8 @@ def _periodic_keys(table, duration: float):
     return tuple((p / 100.0 * duration, float(v)) for p, v in pts)
 
 
-def _gait_keys(duration: float) -> dict:
+def _gait_keys(duration: float) -> tuple[dict, tuple[tuple[str, float], ...]]:
+    """Keyframes (both legs, trunk) and their tracking weights."""
     keys, weights = {}, {}
     for joint, table in _GAIT_SAGITTAL.items():
         sign = -1.0 if joint == "knee_flexion" else 1.0      # OpenSim knee: flexion negative
@@ -214,21 +272,27 @@ def _gait_keys(duration: float) -> dict:
     for coord, table in _GAIT_TRUNK.items():
         keys[coord] = _periodic_keys(table, duration)
         weights[coord] = _GAIT_WEIGHTS[coord]
+    weights["pelvis_tx"] = _GAIT_WEIGHTS["pelvis_tx"]
     return keys, tuple(weights.items())
 
 
 def _gait_contacts(duration: float):
     """Rolling contact: heel points from heel strike to heel-off, metatarsal
-    heads from foot flat to toe-off, the toe tip while the foot is flat."""
+    heads from foot flat until they lift late in double support, the toe tip
+    while the foot is flat and again from then to toe-off.  (The toe tip
+    cannot stay put while the foot turns about the metatarsal heads: the
+    model's toe joint axis is 24° off their line.)"""
     T = duration
     out = []
     for side, shift in (("r", 0.0), ("l", 0.5)):
         heel, fore = HEELS[side], FORE[side]
-        for pts, a, b in ((heel, _HEEL_STRIKE, _HEEL_OFF), (fore[:2], _FOOT_FLAT, _TOE_OFF),
-                          (fore[2:], _FOOT_FLAT, _HEEL_OFF)):
+        for pts, a, b in ((heel, _HEEL_STRIKE, _HEEL_OFF), (fore[:2], _FOOT_FLAT, _METATARSALS_OFF),
+                          (fore[2:], _FOOT_FLAT, _HEEL_OFF), (fore[2:], _METATARSALS_OFF, _TOE_OFF)):
             a, b = a + shift, b + shift
             if b <= 1.0 + 1e-12:
                 out.append((pts, a * T, b * T))
+            elif a >= 1.0 - 1e-12:
+                out.append((pts, (a - 1.0) * T, (b - 1.0) * T))
             else:   # wraps round: the end of this cycle and the start of the next
                 out.append((pts, 0.0, (b - 1.0) * T))
                 out.append((pts, a * T, T))
@@ -244,6 +308,7 @@ _WALK = _Recipe(
     contacts=_gait_contacts(_T_WALK),
     progression=_STRIDE / _T_WALK,
     weights=_WALK_WEIGHTS,
+    smoothing=1e-7,
     gait=_Gait(stride_m=_STRIDE),
 )
 
@@ -277,7 +342,7 @@ def _keyframe_curves(recipe: _Recipe, model: Model, times: np.ndarray):
     if recipe.progression:
         i = coords.index("pelvis_tx")
         target[:, i] = recipe.progression * (times - times[0])
-        weight[i] = 1e-2
+        weight[i] = dict(recipe.weights).get("pelvis_tx", 1e-2)
     return target, weight
 
 
@@ -342,20 +407,24 @@ def _spline_rows(basis: BSplineBasis, s: np.ndarray, duration: float, d: int) ->
     return ca.sparsify(ca.DM(basis.matrix(s, d).T / duration ** d), 1e-14)
 
 
-def _zmp_of_spline(sk: Skeleton, Cq, basis: BSplineBasis, s: np.ndarray, duration: float):
-    """ZMP (x, z rows) of the motion at normalised times s, from inverse
-    dynamics on the spline's exact derivatives."""
+def _ground_wrench_of_spline(sk: Skeleton, Cq, basis: BSplineBasis, s: np.ndarray, duration: float):
+    """What the ground must supply for the motion at normalised times s
+    (inverse dynamics on the spline's exact derivatives): the net force (3
+    rows), the ZMP (x, z rows) and the free moment (the vertical moment about
+    the ZMP, 1 row)."""
     Qs, Qds, Qdds = (ca.mtimes(Cq.T, _spline_rows(basis, s, duration, d)) for d in (0, 1, 2))
     F, Mo = ground_wrench_expr(sk)
-    zmp = ca.Function("zmp", [sk.q, sk.qd, sk.qdd], [zmp_on_ground(F, Mo)]).map(len(s))(Qs, Qds, Qdds)
-    return zmp[[0, 2], :]
+    zmp = zmp_on_ground(F, Mo)
+    free = Mo[1] - (zmp[2] * F[0] - zmp[0] * F[2])
+    fn = ca.Function("ground", [sk.q, sk.qd, sk.qdd], [F, zmp[[0, 2]], free]).map(len(s))
+    return fn(Qs, Qds, Qdds)
 
 
-def _periodicity_residuals(gait: _Gait, Cq, basis: BSplineBasis, nq: int, i_tx: int) -> list:
+def _periodicity_residuals(gait: _Gait, Cq, basis: BSplineBasis, nq: int, i_tx: int, stride) -> list:
     """End state = start state (values, s-velocities, s-accelerations), the
     pelvis one stride further forward: the cycle loops seamlessly."""
-    shift = np.zeros(nq)
-    shift[i_tx] = gait.stride_m
+    shift = ca.SX.zeros(nq)
+    shift[i_tx] = stride
     out = []
     for d in (0, 1, 2):
         E = basis.matrix([0.0, 1.0], d)
@@ -393,7 +462,9 @@ def _support_residuals(gait: _Gait, zmp, FP, active: list[list[int]], fp_values:
             L = ca.norm_2(e)
             along = ca.dot(p - a, e) / L
             normal = (e[0] * (p[1] - a[1]) - e[1] * (p[0] - a[0])) / L
-            out += [w * normal, w * ca.fmin(along - m, 0.0), w * ca.fmin(L - m - along, 0.0)]
+            # On the line exactly (it is an equality, not a margin).
+            out += [np.sqrt(gait.line_weight) * normal, w * ca.fmin(along - m, 0.0),
+                    w * ca.fmin(L - m - along, 0.0)]
             continue
         for a_k, b_k in zip(hull, hull[1:] + hull[:1]):
             a, b = FP[:, a_k], FP[:, b_k]
@@ -406,6 +477,8 @@ def _support_residuals(gait: _Gait, zmp, FP, active: list[list[int]], fp_values:
 @lru_cache(maxsize=8)
 def _make(name: str, model: Model) -> BuiltinMotion:
     recipe = RECIPES[name]
+    if recipe.gait is not None:
+        return _make_gait(name, recipe, model)
     sk = Skeleton(model)
     n = int(round(recipe.duration * RATE_HZ)) + 1
     times = np.linspace(0.0, recipe.duration, n)
@@ -478,8 +551,6 @@ def _make(name: str, model: Model) -> BuiltinMotion:
             goal = c_both + ramp * (c_st - c_both)
             res.append(3.0 * (COM[axis, :] - goal).T)
             res.append(3.0 * (zmp[axis, :] - goal[0, sub]).T)
-    if recipe.gait is not None:
-        res += _periodicity_residuals(recipe.gait, Cq, basis, nq, sk.coordinates.index("pelvis_tx"))
     r = ca.vertcat(*res)
     lbx = np.full(x.numel(), -np.inf)
     ubx = np.full(x.numel(), np.inf)
@@ -497,17 +568,6 @@ def _make(name: str, model: Model) -> BuiltinMotion:
     x0[nq * nb:] = fp0
     x0 = np.clip(x0, lbx + 1e-9, ubx - 1e-9)
     xs, info = solve_least_squares(r, x, x0, lbx, ubx)
-    if recipe.gait is not None:
-        # Second pass, from the grounded cycle: add the ZMP-in-support terms
-        # (their polygons are read off the first pass's footprints).
-        active = [[k for k, (p, t0, t1) in enumerate(phases) if t0 - 1e-9 <= t <= t1 + 1e-9]
-                  for t in times]
-        zmp = _zmp_of_spline(sk, Cq, basis, times / recipe.duration, recipe.duration)
-        fp1 = xs[nq * nb:].reshape(2, len(phases), order="F")
-        r = ca.vertcat(r, *_support_residuals(recipe.gait, zmp, FP, active, fp1))
-        print("stage1", info)  # DEBUG
-        xs, info = solve_least_squares(r, x, xs, lbx, ubx, max_iter=500)
-        print("stage2", info)  # DEBUG
     q = B @ xs[:nq * nb].reshape(nb, nq, order="F")
     fps = xs[nq * nb:].reshape(2, len(phases), order="F")
     contacts = []
@@ -516,3 +576,94 @@ def _make(name: str, model: Model) -> BuiltinMotion:
                                     (float(fps[0, k]), 0.0, float(fps[1, k]))))
     side = recipe.balance[0][0] if recipe.balance else None
     return BuiltinMotion(name, recipe.description, sk.coordinates, times, q, tuple(contacts), side)
+
+
+def _make_gait(name: str, recipe: _Recipe, model: Model, *, support: bool = True) -> BuiltinMotion:
+    """A gait cycle: the grounding problem of :func:`_make` with the stride
+    as one more unknown, periodicity, and (second pass, ``support``) the ZMP
+    kept inside the support polygon."""
+    gait = recipe.gait
+    sk = Skeleton(model)
+    T = recipe.duration
+    n = int(round(T * RATE_HZ)) + 1
+    times = np.linspace(0.0, T, n)
+    target, weight = _keyframe_curves(recipe, model, times)
+    nq = sk.nq
+    i_tx = sk.coordinates.index("pelvis_tx")
+    points = {c.name: c for c in model.contact_points}
+    names = tuple(points)
+    poses = sk.body_poses(sk.q)
+    pos = ca.vertcat(*[sk.point_position(poses, points[p].body, points[p].location) for p in names])
+    frame = ca.Function("frame", [sk.q], [pos]).map(n)
+    phases = [(p, t0, t1) for pts, t0, t1 in recipe.contacts for p in pts]
+    n_ph = len(phases)
+    basis = BSplineBasis(max(4, int(round(T / KNOT_SPACING_S))))
+    B = basis.matrix(times / T)
+    nb = basis.n_coefficients
+    x = ca.SX.sym("x", nq * nb + 2 * n_ph + 1)
+    Cq = ca.reshape(x[:nq * nb], nb, nq)
+    FP = ca.reshape(x[nq * nb:nq * nb + 2 * n_ph], 2, n_ph)     # footprint x, z; y = 0
+    stride = x[-1]
+    Q = ca.mtimes(Cq.T, _spline_rows(basis, times / T, T, 0))
+    Qdd = ca.mtimes(Cq.T, _spline_rows(basis, times / T, T, 2))
+    P = frame(Q)
+    # Tracking; the pelvis progresses at the (unknown) stride per cycle.
+    tgt = ca.DM(target.T)
+    goal = ca.vertcat(tgt[:i_tx, :], stride * ca.DM(times / T).T, tgt[i_tx + 1:, :])
+    res = [ca.vec(ca.repmat(ca.sqrt(ca.DM(weight) / n), 1, n) * (Q - goal)),
+           ca.vec(Qdd) * np.sqrt(recipe.smoothing / n),
+           np.sqrt(gait.stride_weight) * (stride - gait.stride_m)]
+    # Contact points in their phases on their footprints; others above ground.
+    nc = len(names)
+    mask = np.zeros((nc, n))
+    sel = np.zeros((nc * n, n_ph))
+    for k, (p, t0, t1) in enumerate(phases):
+        i = names.index(p)
+        on = np.flatnonzero((times >= t0 - 1e-9) & (times <= t1 + 1e-9))
+        mask[i, on] = 1.0
+        sel[on * nc + i, k] = 1.0
+    Px, Py, Pz = P[0::3, :], P[1::3, :], P[2::3, :]
+    Tx = ca.reshape(ca.mtimes(ca.DM(sel), FP[0, :].T), nc, n)
+    Tz = ca.reshape(ca.mtimes(ca.DM(sel), FP[1, :].T), nc, n)
+    on_idx = np.flatnonzero(mask.ravel(order="F"))
+    off_idx = np.flatnonzero(mask.ravel(order="F") == 0)
+    w_fp = np.sqrt(gait.contact_weight)
+    res += [w_fp * ca.vec(Px - Tx)[on_idx], w_fp * ca.vec(Py)[on_idx], w_fp * ca.vec(Pz - Tz)[on_idx],
+            w_fp * ca.fmin(ca.vec(Py)[off_idx], 0.0)]
+    res += _periodicity_residuals(gait, Cq, basis, nq, i_tx, stride)
+    r = ca.vertcat(*res)
+    lbx = np.full(x.numel(), -np.inf)
+    ubx = np.full(x.numel(), np.inf)
+    for i, c in enumerate(sk.coordinates):
+        lo, hi = model.coordinate(c).range
+        lbx[i * nb:(i + 1) * nb], ubx[i * nb:(i + 1) * nb] = lo, hi
+    target[:, i_tx] = gait.stride_m * times / T
+    C0 = np.linalg.lstsq(B, target, rcond=None)[0]
+    x0_pos = np.asarray(frame(target.T))
+    fp0 = [x0_pos[3 * names.index(p) + a, int(np.argmin(np.abs(times - t0)))]
+           for p, t0, t1 in phases for a in (0, 2)]
+    x0 = np.clip(np.concatenate([C0.ravel(order="F"), fp0, [gait.stride_m]]), lbx + 1e-9, ubx - 1e-9)
+    xs, info = solve_least_squares(r, x, x0, lbx, ubx)
+    if support:
+        # Second pass, from the grounded cycle: the ZMP inside the support
+        # polygons, whose vertices are read off the first pass's footprints.
+        active = [[k for k, (p, t0, t1) in enumerate(phases) if t0 - 1e-9 <= t <= t1 + 1e-9]
+                  for t in times]
+        force, zmp, free = _ground_wrench_of_spline(sk, Cq, basis, times / T, T)
+        fp1 = xs[nq * nb:nq * nb + 2 * n_ph].reshape(2, n_ph, order="F")
+        # Among the motions that keep the ZMP in support, prefer a smooth
+        # centre of mass (small ground-force swings, the lateral one most)
+        # and a small free moment: a foot on two points (heel, metatarsal
+        # heads) resists twisting only by friction.
+        bw = model.total_mass * float(np.linalg.norm(model.gravity))
+        dev = (force - ca.DM([0.0, bw, 0.0])) / bw
+        w_f = ca.DM(np.sqrt(np.asarray(gait.force_weights) / n))
+        r = ca.vertcat(r, *_support_residuals(gait, zmp, FP, active, fp1),
+                       ca.vec(ca.repmat(w_f, 1, n) * dev),
+                       np.sqrt(gait.free_moment_weight / n) * free.T / (0.1 * bw))
+        xs, info = solve_least_squares(r, x, xs, lbx, ubx, max_iter=500)
+    q = B @ xs[:nq * nb].reshape(nb, nq, order="F")
+    fps = xs[nq * nb:nq * nb + 2 * n_ph].reshape(2, n_ph, order="F")
+    contacts = tuple(MotionPhase(p, t0 / T, t1 / T, (float(fps[0, k]), 0.0, float(fps[1, k])))
+                     for k, (p, t0, t1) in enumerate(phases))
+    return BuiltinMotion(name, recipe.description, sk.coordinates, times, q, contacts, None)

@@ -33,17 +33,31 @@ def _inverse(args) -> int:
     from ..model import load_model
     from ..motion.external_loads import read_external_loads
     from ..motion.sto import read_sto
+    from ..motion.builtin import RECIPES, make_motion
+    from ..motion.table import CoordinateTable
     model = load_model(args.model, function_based_paths=args.function_based_paths)
-    if not Path(args.motion).is_file():
-        raise OcpError("motion file not found", source=args.motion)
-    table = read_sto(args.motion)
+    contacts = ()
+    if args.motion in RECIPES and not Path(args.motion).exists():
+        # A built-in motion is checked with its own contact phases.
+        mo = make_motion(args.motion, model)
+        table = CoordinateTable(mo.times, mo.coordinates, mo.q, source=f"built-in motion '{args.motion}'")
+        contacts = mo.contacts
+    elif not Path(args.motion).is_file():
+        raise OcpError(f"motion file not found (nor a built-in motion: {', '.join(RECIPES)})",
+                       source=args.motion)
+    else:
+        table = read_sto(args.motion)
+    if contacts and args.external_loads:
+        raise OcpError("a built-in motion is checked with its own contact phases; measured ground "
+                       "reactions (--external-loads) and contact phases cannot be used together",
+                       source=args.external_loads)
     loads = read_external_loads(args.external_loads) if args.external_loads else None
     if args.points is not None and args.points < 2:
         raise OcpError("--points must be at least 2")
     options = _options(args.options) if args.options else None  # None: MocoInverse's muscle settings
     metrics = run_inverse(model, table, out=args.out, external_loads=loads, t0=args.t0, t1=args.t1,
                           points=args.points, overwrite=args.overwrite, options=options,
-                          fill_missing=args.fill_missing)
+                          fill_missing=args.fill_missing, contacts=contacts)
     _report(args.out, metrics)
     return 0
 
@@ -68,7 +82,8 @@ def register(sub) -> None:
     q = sub.add_parser("inverse", help="check a captured motion: muscle forces and reserves with the "
                                        "kinematics held fixed")
     q.add_argument("model")
-    q.add_argument("motion", help="coordinates (.mot/.sto)")
+    q.add_argument("motion", help="coordinates (.mot/.sto), or a built-in motion (checked with its "
+                                  "own contact phases)")
     q.add_argument("--external-loads", help="OpenSim ExternalLoads .xml (measured ground reactions)")
     q.add_argument("--function-based-paths", help="OpenSim FunctionBasedPathSet .xml for the model")
     q.add_argument("--t0", type=float)

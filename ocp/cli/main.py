@@ -18,7 +18,6 @@ COMMAND_MODULES = (
     "ocp.cli.analyze_cmd",
     "ocp.cli.motion_cmd",
     "ocp.cli.convert_cmd",
-    "ocp.cli.render_cmd",
 )
 
 
@@ -32,13 +31,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
     for name in COMMAND_MODULES:
-        try:
-            module = importlib.import_module(name)
-        except ModuleNotFoundError as exc:
-            if exc.name == name:
-                continue
-            raise
-        module.register(sub)
+        importlib.import_module(name).register(sub)
     return parser
 
 

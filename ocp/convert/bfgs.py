@@ -24,6 +24,7 @@ paper.
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 
 import casadi as ca
 import numpy as np
@@ -92,6 +93,10 @@ class BfgsSolver:
         J = Tf * ca.mtimes(w, ca.sum1(R ** 2).T)
         # The NLP's own regularisers, so both methods minimise one objective:
         # the footprint penalty, and the contact-force term of the inner problem.
+        # Unconstrained, BFGS holds footprints by the penalty alone, whatever
+        # contact.footprints says: the penalty keeps its "penalty" weight.
+        opts = tr.problem.options
+        reg_contact, reg_fp = replace(opts, contact=replace(opts.contact, footprints="penalty")).regulariser_scales
         pen = 0
         idx, target, wts = [], [], []
         for j in range(tr.N):
@@ -102,9 +107,9 @@ class BfgsSolver:
                     wts.append(tr.w[j])
         if idx:
             d = ca.vec(CP)[idx] - ca.DM(target)
-            pen = (tr.problem.options.weights.footprint / FOOTPRINT_UNIT_M ** 2
+            pen = (reg_fp * tr.problem.options.weights.footprint / FOOTPRINT_UNIT_M ** 2
                    * ca.dot(ca.DM(wts), d ** 2))
-        self.contact_weight = tr.problem.options.weights.contact / max(L.nc, 1)
+        self.contact_weight = reg_contact * tr.problem.options.weights.contact / max(L.nc, 1)
         self.edge_block = np.kron(np.eye(L.nc), self.edges)          # λ̃ = E β, (3nc × 4nc)
         first = L.nm + L.na
         lam_all = ca.mtimes(ca.DM(self.edge_block), Z[first:, :]) if L.nc else ca.MX(0, tr.N)
@@ -184,16 +189,20 @@ class BfgsSolver:
             f, _ = fun(theta)
             return f
 
-        status, nit = "unknown", 0
+        status, iterations = "unknown", [0]
+
+        def count(_):
+            iterations[0] += 1
+
         try:
             if grad_mode == "envelope":
-                res = minimize(fun, th0, jac=True, method="BFGS",
+                res = minimize(fun, th0, jac=True, method="BFGS", callback=count,
                                options={"maxiter": opts.max_iterations, "gtol": opts.tolerance})
             else:
-                res = minimize(fun_fd, th0, jac=None, method="BFGS",
+                res = minimize(fun_fd, th0, jac=None, method="BFGS", callback=count,
                                options={"maxiter": opts.max_iterations, "gtol": opts.tolerance})
             status = "Solve_Succeeded" if res.success else f"BFGS: {res.message}"
-            nit = int(res.nit)
+            iterations[0] = int(res.nit)
             converged = bool(res.success)
         except _TimeUp:
             status, converged = "Maximum_WallTime_Exceeded", False
@@ -207,7 +216,7 @@ class BfgsSolver:
                  "footprint_penalty": best.get("pen", float("nan")), "J_history": best["history"],
                  "gradient": grad_mode}
         return build_solution(tr, x, p, solver="bfgs", status=status,
-                              converged=converged, iterations=nit, stats=stats, mode="convert")
+                              converged=converged, iterations=iterations[0], stats=stats, mode="convert")
 
     def _to_nlp_x(self, theta, Z, p) -> np.ndarray:
         """Express (θ, z*) as an NLP point so both methods report alike."""

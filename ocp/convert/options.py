@@ -122,10 +122,31 @@ class SolverOptions:
 @dataclass(frozen=True)
 class ConversionOptions:
     """objective "tracking" (J dominant + tracking + effort) or "paper" (J
-    only, starting from the capture)."""
+    only, starting from the capture, with the contact and footprint
+    regularisers at their tracking-objective sizes relative to J)."""
     objective: Literal["tracking", "paper"] = "tracking"
     weights: Weights = field(default_factory=Weights)
     transcription: TranscriptionOptions = field(default_factory=TranscriptionOptions)
     contact: ContactOptions = field(default_factory=ContactOptions)
     muscles: MuscleOptions = field(default_factory=MuscleOptions)
     solver: SolverOptions = field(default_factory=SolverOptions)
+
+    def __post_init__(self):
+        if self.objective == "paper" and self.weights.residual <= 0:
+            raise ValueError("the paper objective needs weights.residual > 0")
+        if self.solver.method == "bfgs" and self.objective != "paper":
+            raise ValueError("solver.method 'bfgs' (the paper's method) minimises the paper objective: "
+                             "set objective: paper")
+
+    @property
+    def regulariser_scales(self) -> tuple[float, float]:
+        """Factors on the (contact, footprint) terms.  In the tracking
+        objective 1.  In the paper objective, whose J has weight 1, they are
+        divided by weights.residual, to stay as small beside J as in the
+        tracking objective — except the footprint penalty with
+        ``contact.footprints: penalty``, where it stands in for the
+        footprint constraints and keeps its full weight."""
+        if self.objective != "paper":
+            return 1.0, 1.0
+        r = 1.0 / self.weights.residual
+        return r, (1.0 if self.contact.footprints == "penalty" else r)

@@ -16,18 +16,9 @@ import numpy as np
 from ..errors import OcpError
 from ..model.types import GROUND, Model
 from ..motion.bspline import SplineTrajectory
+from ..motion.contacts import ContactPhase
 from ..physics.dynamics import Spring
 from .options import ConversionOptions
-
-
-@dataclass(frozen=True)
-class ContactPhase:
-    """Contact point ``point`` is on the ground for normalised time
-    ``start ≤ s ≤ end`` at ``footprint`` (ground coordinates, metres)."""
-    point: str
-    start: float
-    end: float
-    footprint: tuple[float, float, float]
 
 
 @dataclass(frozen=True)

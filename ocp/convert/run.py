@@ -20,15 +20,16 @@ from ..errors import OcpError, SolveError
 from ..io import atomic_write_text, check_output_dir, prepare_output_dir
 from ..model.types import Model
 from ..motion.bspline import fit_trajectory
+from ..motion.contacts import ContactPhase
 from ..motion.table import CoordinateTable
 from .options import ConversionOptions, MuscleOptions, TranscriptionOptions
+from .problem import ConversionProblem
+from .solution import Solution
 
 #: MocoInverse's muscle settings for gait data (rigid tendon, no passive fibre
 #: force, active curve 1.5 × wider): the default of ``ocp inverse``.
 INVERSE_MUSCLES = MuscleOptions(passive=False, active_width_scale=1.5)
 INVERSE_KNOT_SPACING_S = 0.01
-from .problem import ContactPhase, ConversionProblem
-from .solution import Solution
 
 
 def capture_from_samples(model: Model, times, q, *, n_spans=None,
@@ -43,13 +44,7 @@ def capture_from_samples(model: Model, times, q, *, n_spans=None,
 
 
 def phases_from_detected(detected, t0: float, duration: float) -> tuple[ContactPhase, ...]:
-    out = []
-    for d in detected:
-        a = max(0.0, (d.t_start - t0) / duration)
-        b = min(1.0, (d.t_end - t0) / duration)
-        if b > a:
-            out.append(ContactPhase(d.point, a, b, d.footprint))
-    return tuple(out)
+    return tuple(p for p in (d.normalised(t0, duration) for d in detected) if p is not None)
 
 
 def motion_table(sol: Solution, n: int | None = None) -> CoordinateTable:
@@ -117,13 +112,23 @@ def solve_problem(problem: ConversionProblem, *, initialize: str = "inverse"):
 
 def run_inverse(model: Model, table: CoordinateTable, *, out, external_loads=None,
                 t0=None, t1=None, points: int | None = None, overwrite: bool = False,
-                options: ConversionOptions | None = None, fill_missing: bool = False) -> dict:
+                options: ConversionOptions | None = None, fill_missing: bool = False,
+                contacts: tuple[ContactPhase, ...] = ()) -> dict:
+    """Inverse mode: the kinematics held at the capture.  The ground acts
+    through ``external_loads`` (measured) or, at the points of ``contacts``
+    (normalised over the whole table), through contact-force unknowns; with
+    neither, the root's residual carries it all."""
     from ..motion.coordinates import model_coordinates
     from .ipopt import IpoptSolver
     from .transcription import BSplineCollocation
     check_output_dir(out, overwrite=overwrite)
     wall0 = time.perf_counter()
+    if contacts and external_loads is not None:
+        raise OcpError("give the ground reactions either measured (external loads) or as contact "
+                       "phases, not both", source=str(table.source))
     times, q, notes = model_coordinates(table, model, t0=t0, t1=t1, fill_missing=fill_missing)
+    contacts = _window_phases(contacts, float(table.time[0]), float(table.time[-1]),
+                              float(times[0]), float(times[-1]))
     # Checking a capture means using its own derivatives: a near-interpolating
     # spline (one span per two frames, or per INVERSE_KNOT_SPACING_S for
     # densely sampled data), as OpenSim's ID tools interpolate.
@@ -134,7 +139,8 @@ def run_inverse(model: Model, table: CoordinateTable, *, out, external_loads=Non
     # The motion is the capture itself: same basis, same duration.
     opts = replace(opts, transcription=replace(opts.transcription, duration_bounds=(1.0, 1.0),
                                                n_spans=cap.basis.n_spans))
-    problem = ConversionProblem(model, cap, options=opts, name=str(table.source or "motion"))
+    problem = ConversionProblem(model, cap, contacts=contacts, options=opts,
+                                name=str(table.source or "motion"))
     n_points = points or len(times)
     ext_bodies: tuple[str, ...] = ()
     loads = None
@@ -169,13 +175,26 @@ def run_inverse(model: Model, table: CoordinateTable, *, out, external_loads=Non
     return metrics
 
 
+def _window_phases(phases, a: float, b: float, w0: float, w1: float) -> tuple[ContactPhase, ...]:
+    """Phases normalised over [a, b], renormalised over the window [w0, w1]."""
+    if not phases or (w0, w1) == (a, b):
+        return tuple(phases)
+    out = []
+    for p in phases:
+        lo = max(0.0, (a + p.start * (b - a) - w0) / (w1 - w0))
+        hi = min(1.0, (a + p.end * (b - a) - w0) / (w1 - w0))
+        if hi > lo:
+            out.append(ContactPhase(p.point, lo, hi, p.footprint))
+    return tuple(out)
+
+
 def load_capture(model: Model, motion: str, *, t0=None, t1=None):
     """A motion argument — a built-in name or a coordinate file — as
     (times, q, contact phases (normalised), notes, label)."""
     from ..motion.builtin import RECIPES, make_motion
     if motion in RECIPES:
         mo = make_motion(motion, model)
-        phases = tuple(ContactPhase(c.point, c.start, c.end, c.footprint) for c in mo.contacts)
+        phases = mo.contacts
         return mo.times, mo.q, phases, [f"built-in motion '{motion}': {mo.description}"], motion
     path = Path(motion)
     if not path.exists():

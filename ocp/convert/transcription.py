@@ -250,10 +250,11 @@ class BSplineCollocation:
         g = ca.vertcat(res / tau_s, cp)
         wts = self.problem.options.weights
         J_res = Tf * ca.sumsqr(e)
-        J_contact = wts.contact * ca.sumsqr(lam) / max(nc, 1)
+        reg_contact, reg_fp = self.problem.options.regulariser_scales
+        J_contact = reg_contact * wts.contact * ca.sumsqr(lam) / max(nc, 1)
         drift = sum(fp_on[k] * ca.sumsqr(cp[3 * k:3 * k + 3] - fp[3 * k:3 * k + 3]) for k in range(nc)) \
             if nc else 0.0
-        J_fp = wts.footprint * drift / FOOTPRINT_UNIT_M ** 2
+        J_fp = reg_fp * wts.footprint * drift / FOOTPRINT_UNIT_M ** 2
         if self.problem.options.objective == "paper":
             phi = w * (J_res + J_contact + J_fp)
         else:

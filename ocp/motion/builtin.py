@@ -75,6 +75,7 @@ from ..physics.dynamics import ground_wrench_expr
 from ..physics.skeleton import Skeleton
 from ..numerics.least_squares import solve_least_squares
 from .bspline import BSplineBasis
+from .contacts import ContactPhase
 
 RATE_HZ = 100.0
 KNOT_SPACING_S = 0.08
@@ -87,21 +88,13 @@ FORE = {"r": FOOT_R[2:], "l": FOOT_L[2:]}
 
 
 @dataclass(frozen=True)
-class MotionPhase:
-    point: str
-    start: float   # normalised time
-    end: float
-    footprint: tuple[float, float, float]
-
-
-@dataclass(frozen=True)
 class BuiltinMotion:
     name: str
     description: str
     coordinates: tuple[str, ...]
     times: np.ndarray
     q: np.ndarray                 # (n, nq) radians / metres
-    contacts: tuple[MotionPhase, ...]
+    contacts: tuple[ContactPhase, ...]
     balance_over: str | None = None
 
 
@@ -377,7 +370,7 @@ def _stored(name: str, model: Model) -> BuiltinMotion | None:
         return None
     return BuiltinMotion(doc["name"], doc["description"], tuple(doc["coordinates"]),
                          np.asarray(doc["times"], float), np.asarray(doc["q"], float),
-                         tuple(MotionPhase(c["point"], c["start"], c["end"], tuple(c["footprint"]))
+                         tuple(ContactPhase(c["point"], c["start"], c["end"], tuple(c["footprint"]))
                                for c in doc["contacts"]), doc.get("balance_over"))
 
 
@@ -572,7 +565,7 @@ def _make(name: str, model: Model) -> BuiltinMotion:
     fps = xs[nq * nb:].reshape(2, len(phases), order="F")
     contacts = []
     for k, (p, t0, t1) in enumerate(phases):
-        contacts.append(MotionPhase(p, t0 / recipe.duration, t1 / recipe.duration,
+        contacts.append(ContactPhase(p, t0 / recipe.duration, t1 / recipe.duration,
                                     (float(fps[0, k]), 0.0, float(fps[1, k]))))
     side = recipe.balance[0][0] if recipe.balance else None
     return BuiltinMotion(name, recipe.description, sk.coordinates, times, q, tuple(contacts), side)
@@ -664,6 +657,6 @@ def _make_gait(name: str, recipe: _Recipe, model: Model, *, support: bool = True
         xs, info = solve_least_squares(r, x, xs, lbx, ubx, max_iter=500)
     q = B @ xs[:nq * nb].reshape(nb, nq, order="F")
     fps = xs[nq * nb:nq * nb + 2 * n_ph].reshape(2, n_ph, order="F")
-    contacts = tuple(MotionPhase(p, t0 / T, t1 / T, (float(fps[0, k]), 0.0, float(fps[1, k])))
+    contacts = tuple(ContactPhase(p, t0 / T, t1 / T, (float(fps[0, k]), 0.0, float(fps[1, k])))
                      for k, (p, t0, t1) in enumerate(phases))
     return BuiltinMotion(name, recipe.description, sk.coordinates, times, q, contacts, None)

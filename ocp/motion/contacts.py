@@ -40,11 +40,31 @@ class ContactDetection:
 
 
 @dataclass(frozen=True)
+class ContactPhase:
+    """Contact point ``point`` is on the ground for normalised time
+    ``start ≤ s ≤ end`` (0 … 1 over the clip) at ``footprint`` (ground
+    coordinates, metres).  What the conversion, the built-in motions and
+    scenario files use."""
+    point: str
+    start: float
+    end: float
+    footprint: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
 class DetectedPhase:
+    """A phase found in a clip, in the clip's own times (seconds)."""
     point: str
     t_start: float
     t_end: float
     footprint: tuple[float, float, float]
+
+    def normalised(self, t0: float, duration: float) -> ContactPhase | None:
+        """The phase over normalised time of the clip [t0, t0 + duration];
+        None when it lies outside."""
+        a = max(0.0, (self.t_start - t0) / duration)
+        b = min(1.0, (self.t_end - t0) / duration)
+        return ContactPhase(self.point, a, b, self.footprint) if b > a else None
 
 
 def contact_point_tracks(model: Model, times: np.ndarray, q: np.ndarray) -> tuple[tuple[str, ...], np.ndarray]:

@@ -151,3 +151,32 @@ def test_solve_that_does_not_converge_exits_3_and_keeps_the_iterate(tmp_path, ca
     assert metrics["iterations"] == 1
     assert Solution.load(out / "solution").converged is False
     assert (out / "motion.mot").is_file()
+
+
+def test_inverse_of_a_built_in_motion_uses_its_contact_phases(tmp_path, capsys):
+    """The built-in walk checked with its own contact phases: the ground
+    carries the body (the vertical root residual is a small fraction of body
+    weight, not all of it) and the legs need almost no reserves — the walk
+    was made close to feasible."""
+    out = tmp_path / "walk"
+    rc, stdout, stderr = _run(capsys, "inverse", "default", "walk", "--points", "56", "--out", out)
+    assert rc == 0, stderr
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["converged"] and metrics["mode"] == "inverse" and metrics["n_collocation"] == 56
+    reserve = metrics["reserve_rms"]
+    weight = 75.0 * 9.80665
+    assert reserve["pelvis_ty"] < 0.01 * weight
+    for side in "rl":
+        for joint in ("hip_flexion", "hip_adduction", "knee_angle", "ankle_angle"):
+            assert reserve[f"{joint}_{side}"] < 0.5, (joint, side, reserve[f"{joint}_{side}"])
+    problem = json.loads((out / "problem.json").read_text())
+    assert len(problem["contacts"]) > 0
+
+
+def test_inverse_refuses_contacts_and_external_loads_together(tmp_path, capsys):
+    loads = tmp_path / "grf.xml"
+    loads.write_text("<OpenSimDocument/>")
+    rc, stdout, stderr = _run(capsys, "inverse", "default", "walk", "--external-loads", loads,
+                              "--out", tmp_path / "out")
+    assert rc == 2 and stderr.count("\n") == 1
+    assert "cannot be used together" in stderr and str(loads) in stderr

@@ -510,7 +510,6 @@ def _make(name: str, model: Model) -> BuiltinMotion:
         mask[i, on] = 1.0
         sel[on * nc + i, k] = 1.0
     Px, Py, Pz = P[0::3, :], P[1::3, :], P[2::3, :]
-    M = ca.DM(mask)
     Tx = ca.reshape(ca.mtimes(ca.DM(sel), FP[0, :].T), nc, n)
     Tz = ca.reshape(ca.mtimes(ca.DM(sel), FP[1, :].T), nc, n)
     on_idx = np.flatnonzero(mask.ravel(order="F"))

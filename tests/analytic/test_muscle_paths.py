@@ -1,7 +1,6 @@
 """Muscle paths of small hand-built models against closed forms."""
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import casadi as ca

@@ -1,0 +1,178 @@
+"""The ``make bench`` runner (see bench/__init__.py)."""
+from __future__ import annotations
+
+import os
+
+# Before anything imports numpy: threaded BLAS is 10–100× slower when both
+# cores are busy (CasADi maps over two threads during the solves).
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import argparse  # noqa: E402
+import inspect  # noqa: E402
+import json  # noqa: E402
+import math  # noqa: E402
+import platform  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+import traceback  # noqa: E402
+from datetime import datetime, timezone  # noqa: E402
+
+from . import PROJECT, SHARED, table  # noqa: E402
+
+BUDGET_S = 15 * 60
+
+
+def _sections():
+    from . import bench_conversion as conv
+    from . import bench_ik, bench_inverse, bench_physics
+    return {
+        "solvers": (conv.run_solvers, conv.report_solvers),
+        "kick": (conv.run_kick, conv.report_kick),
+        "scaling": (conv.run_scaling, conv.report_scaling),
+        "physics": (bench_physics.run, bench_physics.report),
+        "inverse": (bench_inverse.run, bench_inverse.report),
+        "ik": (_run_ik(bench_ik.run), _report_ik),
+    }
+
+
+def _run_ik(run):
+    def go(quick: bool = False) -> dict:
+        if not (SHARED / "data" / "opensim-models").is_dir():
+            return {"skipped": f"{SHARED / 'data' / 'opensim-models'} is absent (../shared not mounted)"}
+        return run()
+    return go
+
+
+def _report_ik(r: dict) -> str:
+    if "skipped" in r:
+        return f"\n[6] IK: skipped — {r['skipped']}"
+    return "\n".join([
+        f"\n[6] Whole-clip IK of subject01 walk ({r['frames']} frames, {r['coordinates']} coordinates, "
+        f"{r['targets']} marker targets)",
+        table(["phase", "s"], [["build", r["build_s"]], ["frame by frame (baseline)", r["frame_by_frame_s"]],
+                               ["whole clip", r["whole_clip_s"]],
+                               ["whole clip incl. build", r["whole_clip_with_build_s"]]]),
+        f"whole clip / frame by frame: {r['ratio_whole_to_frames']:.3g}; marker rms {1e3 * r['marker_rms_m']:.2f} mm "
+        f"(baseline {1e3 * r['baseline_marker_rms_m']:.2f} mm); target < {r['target_s']:g} s incl. build: "
+        f"{'MET' if r['meets_target'] else 'NOT MET'}",
+    ])
+
+
+def _clean(o):
+    """JSON-safe: numpy scalars and arrays to Python, non-finite floats to None."""
+    if isinstance(o, dict):
+        return {str(k): _clean(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [_clean(v) for v in o]
+    if hasattr(o, "tolist"):
+        return _clean(o.tolist())
+    if isinstance(o, float) and not math.isfinite(o):
+        return None
+    return o
+
+
+def _headline(results: dict) -> dict:
+    """The flat keys every consumer of latest.json reads."""
+    out = {}
+    sol = results.get("solvers")
+    if sol and "methods" in sol:
+        m, c = sol["methods"], sol["comparison"]
+        for key, name in (("exact", "ipopt_exact"), ("limited-memory", "ipopt_lbfgs"), ("bfgs", "bfgs")):
+            out[f"{name}_s"] = m[key]["wall_s"]
+            out[f"{name}_solve_s"] = m[key]["solve_s"]
+            out[f"J_{name}"] = m[key]["J"]
+            out[f"J_scaled_{name}"] = m[key]["J_scaled"]
+            out[f"iterations_{name}"] = m[key]["iterations"]
+            out[f"converged_{name}"] = m[key]["converged"]
+            out[f"t_to_best_J_{name}_s"] = m[key]["t_to_J_s"]
+        for k in ("speedup_exact_vs_bfgs_J", "speedup_exact_vs_bfgs_J_bound", "speedup_exact_vs_lbfgs_J",
+                  "speedup_exact_vs_lbfgs_J_bound", "meets_target_50x"):
+            out[k] = c[k]
+    kick = results.get("kick")
+    if kick and "kick_conversion_s" in kick:
+        out["kick_conversion_s"] = kick["kick_conversion_s"]
+        out["fatigue_resolve_mean_s"] = kick["fatigue"]["per_resolve_mean_s"]
+    sc = results.get("scaling")
+    if sc and "scaling" in sc:
+        out["scaling"] = [{"n_collocation": r["n_collocation"], "seconds": r["seconds"]} for r in sc["scaling"]]
+        out["scaling_exponent"] = sc["exponent_N_total"]
+        out["scaling_muscles"] = [{"n_muscles": r["n_muscles"], "seconds": r["seconds"]}
+                                  for r in sc["scaling_muscles"]]
+    ph = results.get("physics")
+    if ph and "sx_ms" in ph:
+        out["physics_sx_ms"] = ph["sx_ms"]
+        out["physics_compiled_ms"] = ph.get("compiled_ms")
+        out["physics_compile_s"] = ph.get("compile_s")
+    inv = results.get("inverse")
+    if inv:
+        out["inverse_moco3d_s"] = inv.get("inverse_moco3d_s")
+    ik = results.get("ik")
+    if ik and "whole_clip_s" in ik:
+        out["ik_whole_clip_s"] = ik["whole_clip_s"]
+    return out
+
+
+def _git_commit() -> str | None:
+    try:
+        return subprocess.run(["git", "rev-parse", "HEAD"], cwd=PROJECT, capture_output=True, text=True,
+                              timeout=10).stdout.strip() or None
+    except (OSError, subprocess.SubprocessError):
+        return None
+
+
+def main(argv=None) -> int:
+    sections = _sections()
+    ap = argparse.ArgumentParser(prog="python -m bench", description=__doc__)
+    ap.add_argument("--quick", action="store_true", help="smoke run: small N list, short time caps")
+    ap.add_argument("--only", nargs="+", choices=list(sections), help="run these sections only")
+    ap.add_argument("--out", help="JSON file (default results/bench/latest.json; quick.json with --quick, "
+                                  "partial.json with --only)")
+    args = ap.parse_args(argv)
+    from ocp.io import atomic_write_text
+    import casadi
+    default = "quick.json" if args.quick else ("partial.json" if args.only else "latest.json")
+    out_path = args.out or str(PROJECT / "results" / "bench" / default)
+    names = args.only or list(sections)
+    doc = {
+        "started": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "quick": args.quick, "sections_run": names, "complete": False,
+        "machine": {"cpus": os.cpu_count(), "platform": platform.platform(), "python": platform.python_version(),
+                    "casadi": casadi.__version__, "commit": _git_commit(),
+                    "OPENBLAS_NUM_THREADS": os.environ.get("OPENBLAS_NUM_THREADS"),
+                    "load_average_start": list(os.getloadavg())},
+        "results": {}, "errors": {},
+    }
+    print(f"ocp benchmarks{' (quick)' if args.quick else ''} — {doc['started']}, {os.cpu_count()} cpus, "
+          f"load average {doc['machine']['load_average_start'][0]:.2f}, casadi {casadi.__version__}, "
+          f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS')}", flush=True)
+    t_all = time.perf_counter()
+    for name in names:
+        run, report = sections[name]
+        t0 = time.perf_counter()
+        try:
+            res = run(quick=args.quick) if "quick" in inspect.signature(run).parameters else run()
+            res["section_s"] = time.perf_counter() - t0
+            doc["results"][name] = res
+            print(report(res), flush=True)
+            print(f"({name}: {res['section_s']:.0f} s)", flush=True)
+        except Exception as exc:  # a benchmark that breaks must not lose the others
+            doc["errors"][name] = f"{type(exc).__name__}: {exc}"
+            print(f"\n[{name}] FAILED after {time.perf_counter() - t0:.0f} s: {type(exc).__name__}: {exc}",
+                  flush=True)
+            traceback.print_exc()
+        doc.update(_headline(doc["results"]))
+        doc["total_s"] = time.perf_counter() - t_all
+        atomic_write_text(out_path, json.dumps(_clean(doc), indent=1) + "\n")
+    total = time.perf_counter() - t_all
+    doc.update({"complete": True, "total_s": total, "within_budget": total < BUDGET_S})
+    doc["machine"]["load_average_end"] = list(os.getloadavg())
+    atomic_write_text(out_path, json.dumps(_clean(doc), indent=1) + "\n")
+    print(f"\ntotal {total:.0f} s (budget {BUDGET_S} s: {'ok' if total < BUDGET_S else 'EXCEEDED'}); "
+          f"load average now {doc['machine']['load_average_end'][0]:.2f}; results in {out_path}", flush=True)
+    return 1 if doc["errors"] else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

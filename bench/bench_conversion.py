@@ -1,0 +1,535 @@
+"""Conversion benchmarks on the default model and the built-in front kick.
+
+* :func:`run_solvers` — IPOPT exact Hessian, IPOPT limited-memory and the
+  paper's BFGS on the paper's problem: J of eq. 9 from the capture
+  (``objective: paper``), on the front kick with the right-leg muscles
+  weakened (infeasible as captured, so there is something to solve).  Each
+  method holds the footprints as it can: IPOPT as constraints (the paper:
+  "the footprints are set as constraints"), BFGS, unconstrained, by the
+  footprint penalty; each reports its footprint drift.  Reported: final J,
+  and the time each needed to get within 1 % of the best J any of them
+  found.  (Measured while choosing this: with the penalty instead of the
+  constraints IPOPT needs ~330 iterations instead of 25 — the stiff penalty
+  is what the constraints avoid.)
+* :func:`run_kick` — one full conversion (tracking objective) through
+  ``run_convert``, and a fatigue series of warm-started re-solves.
+* :func:`run_scaling` — conversion time against the number of collocation
+  points and of muscles.
+
+How J is followed along the way (scaled J throughout): every BFGS
+evaluation's (f, J) is recorded, and the history follows its incumbent —
+the least f so far, what BFGS returns when stopped (a line-search trial
+can reach J ≈ 0 by throwing the feet off their footprints, so J_history
+alone would mislead).  IPOPT's iterates are recorded through an IPOPT
+iteration callback; at an iterate the τ_ext that closes the dynamics is
+e + g (the variable plus the violation of its defining constraint), and f
+and J are evaluated with it — the iterate's motion and forces, as for
+BFGS; an iterate counts only once its friction (and, with hard
+footprints, footprint) rows hold to ``KINEMATIC_TOL``.
+"""
+from __future__ import annotations
+
+import tempfile
+import time
+from contextlib import contextmanager
+from dataclasses import replace
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from . import fit_exponent, table
+
+WITHIN = 0.01            # "same J": within 1 % of the best
+J_FLOOR = 1e-12          # scaled J below this (τ_ext rms ≈ 1 mN·m) counts as zero
+KINEMATIC_TOL = 1e-4     # m (footprints), body weights (friction rows)
+WEAK_SCALE = 0.3
+FATIGUE_SERIES = (0.8, 0.6, 0.5, 0.4, 0.3)   # the kick stays feasible down to about 0.5
+# Time caps in s (full run, --quick) and how each method holds the footprints.
+CAPS = {"exact": (120.0, 30.0), "limited-memory": (60.0, 20.0), "bfgs": (300.0, 30.0)}
+FOOTPRINTS = {"exact": "fixed", "limited-memory": "fixed", "bfgs": "penalty"}
+N_SPANS = (12, 25, 50, 100)          # × 2 Gauss points: N = 24, 50, 100, 200
+N_SPANS_QUICK = (12, 25)
+MUSCLE_STEPS = (4, 2, 1)             # keep every 4th, every 2nd, all muscles
+MUSCLE_STEPS_QUICK = (4, 1)
+# Time caps per IPOPT solve, so that one slow case cannot eat the budget.
+# Fewer muscles make the kick harder to track (hundreds of iterations), so
+# the per-iteration time is the scaling measure there.
+SCALING_CAP_S = 90.0
+MUSCLE_CAP_S = 20.0
+MUSCLE_CAP_S_QUICK = 10.0
+
+
+# ---------------------------------------------------------------- problems
+def default_model():
+    from ocp.model import load_model
+    return load_model("default")
+
+
+def right_leg_scaled(model, scale: float):
+    if scale == 1.0:
+        return model
+    return replace(model, muscles=tuple(replace(m, max_force_scale=scale) if m.name.endswith("_r") else m
+                                        for m in model.muscles))
+
+
+def kick_problem(model, options):
+    from ocp.convert.problem import ConversionProblem
+    from ocp.convert.run import capture_from_samples, load_capture
+    times, q, phases, _, label = load_capture(model, "front-kick")
+    cap = capture_from_samples(model, times, q, transcription=options.transcription)
+    return ConversionProblem(model, cap, contacts=phases, options=options, name=label)
+
+
+# ---------------------------------------------------------------- IPOPT iterates
+class IterationLog(ca.Callback):
+    """IPOPT iteration callback keeping (time, x, g) of every iterate, and
+    the start time of every solver call."""
+
+    def __init__(self):
+        ca.Callback.__init__(self)
+        self.sizes: dict[str, int] = {}
+        self.records: list[tuple[float, np.ndarray, np.ndarray]] = []
+        self.calls: list[float] = []
+        self._names = [ca.nlpsol_out(i) for i in range(ca.nlpsol_n_out())]
+
+    def accepts(self, problem: dict) -> bool:
+        """The first constrained NLP fixes the sizes; other NLPs (least
+        squares helpers) are left alone."""
+        if "g" not in problem or "p" not in problem:
+            return False
+        sizes = {"x": problem["x"].numel(), "g": problem["g"].numel(), "p": problem["p"].numel()}
+        if not self.sizes:
+            self.sizes = sizes
+            self.construct("iteration_log", {})
+        return sizes == self.sizes
+
+    def get_n_in(self):
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self):
+        return 1
+
+    def get_name_in(self, i):
+        return self._names[i]
+
+    def get_name_out(self, i):
+        return "ret"
+
+    def get_sparsity_in(self, i):
+        n = self._names[i]
+        size = {"f": 1, "x": self.sizes["x"], "lam_x": self.sizes["x"], "g": self.sizes["g"],
+                "lam_g": self.sizes["g"], "lam_p": self.sizes["p"]}[n]
+        return ca.Sparsity.dense(size, 1)
+
+    def eval(self, arg):
+        now = time.perf_counter()
+        self.records.append((now, np.array(arg[self._names.index("x")]).ravel(),
+                             np.array(arg[self._names.index("g")]).ravel()))
+        return [0]
+
+
+class _TimedSolver:
+    """The nlpsol Function, noting when each call starts."""
+
+    def __init__(self, fn, log: IterationLog):
+        self._fn, self._log = fn, log
+
+    def __call__(self, *args, **kwargs):
+        self._log.calls.append(time.perf_counter())
+        return self._fn(*args, **kwargs)
+
+    def __getattr__(self, name):
+        return getattr(self._fn, name)
+
+
+@contextmanager
+def recording_iterations(log: IterationLog):
+    """Give every IPOPT solver built inside the block the iteration callback
+    ``log``.  IpoptSolver has no hook for one, so casadi.nlpsol is wrapped
+    for the duration of the block (see the report: a hook would be better)."""
+    original = ca.nlpsol
+
+    def nlpsol(name, plugin, problem, opts=None):
+        if not log.accepts(problem):
+            return original(name, plugin, problem, opts or {})
+        opts = dict(opts or {}, iteration_callback=log)
+        return _TimedSolver(original(name, plugin, problem, opts), log)
+
+    ca.nlpsol = nlpsol
+    try:
+        yield log
+    finally:
+        ca.nlpsol = original
+
+
+def iterate_history(tr, log: IterationLog) -> list[tuple[float, float, float, np.ndarray]]:
+    """(seconds since the first solver call, objective f, J_scaled, x) of the
+    iterates whose footprint and friction rows hold, both evaluated with the
+    τ_ext that closes the dynamics at the iterate."""
+    if not log.calls:
+        return []
+    L = tr.layout
+    n_dyn = tr.nlp["n_pointwise_rows"]
+    lbg, ubg = tr.nlp["lbg"][n_dyn:], tr.nlp["ubg"][n_dyn:]
+    sl = L.slices["e"][0]
+    p = tr.parameters()
+    t0 = log.calls[0]
+    out = []
+    for t, x, g in log.records:
+        rest = g[n_dyn:]
+        viol = float(max(np.max(lbg - rest, initial=0.0), np.max(rest - ubg, initial=0.0)))
+        if viol > KINEMATIC_TOL:
+            continue
+        x = x.copy()
+        x[sl] += g[:n_dyn]          # same (coordinate, point) order as the dynamics rows
+        parts = L.split(x)
+        J = float(parts["T"].squeeze()) * float(np.sum(tr.w * np.sum(parts["e"] ** 2, axis=0)))
+        out.append((t - t0, float(tr.objective_function(x, p)), J, x))
+    return out
+
+
+class FootDrift:
+    """Largest distance (per axis) of a contact point in contact from its
+    footprint, over every collocation point, for an NLP point x — the same
+    measure for every method's iterates."""
+
+    def __init__(self, tr):
+        self.tr, self.p = tr, tr.parameters()
+
+    def __call__(self, x) -> float:
+        tr = self.tr
+        if not tr.layout.nc or not tr.active.any():
+            return 0.0
+        cp = np.asarray(tr.nlp["terms"](x, self.p)[7]).T.reshape(tr.N, tr.layout.nc, 3)
+        return float(np.abs(cp - tr.footprint)[tr.active].max())
+
+
+def time_to(history, target: float, column: int = 1, drift=None) -> float | None:
+    """First time ``history[k][column]`` (1: f, 2: J) is at or below target;
+    with ``drift`` (a FootDrift), only at iterates whose feet are within
+    KINEMATIC_TOL of their footprints (rows carry x, or a function giving it,
+    as their last entry)."""
+    for row in history:
+        if row[column] <= target:
+            if drift is not None:
+                x = row[-1]() if callable(row[-1]) else row[-1]
+                if drift(x) > KINEMATIC_TOL:
+                    continue
+            return float(row[0])
+    return None
+
+
+# ---------------------------------------------------------------- 1. solvers
+def _paper_options(method: str, cap_s: float, footprints: str):
+    """The paper objective (J, and the regularisers at their tracking sizes
+    beside it); footprints as the method can hold them."""
+    from ocp.convert.options import ContactOptions, ConversionOptions, SolverOptions
+    if method == "bfgs":
+        # The time cap, not an iteration count, is what stops the baseline.
+        solver = SolverOptions(method="bfgs", time_cap_s=cap_s, max_iterations=10 ** 6)
+    else:
+        solver = SolverOptions(hessian=method, time_cap_s=cap_s)
+    return ConversionOptions(objective="paper", contact=ContactOptions(footprints=footprints), solver=solver)
+
+
+def _solve_bfgs(problem):
+    """BfgsSolver as solve_problem runs it, every evaluation's (f, J)
+    recorded; the history follows the incumbent (least f so far), which is
+    what BFGS returns when stopped — a line-search trial can have J ≈ 0
+    with the feet thrown off their footprints."""
+    from ocp.convert.bfgs import BfgsSolver
+    from ocp.convert.transcription import BSplineCollocation
+    tr = BSplineCollocation(problem)
+    solver = BfgsSolver(tr)
+    evals: list[tuple[float, float, np.ndarray]] = []
+    objective = solver.objective
+
+    def recording(theta, *args):
+        out = objective(theta, *args)
+        evals.append((float(out[0]), float(out[2]), np.array(theta, float).ravel()))
+        return out
+
+    solver.objective = recording
+    sol = solver.solve()
+    times = [t for t, _ in sol.stats["J_history"]]
+    L = tr.layout
+    n_c = L.n_coef * L.nq
+
+    def motion_x(theta):
+        # Only the motion matters for the feet: C and T, the rest zero.
+        C = theta[:n_c].reshape((L.n_coef, L.nq), order="F")
+        return lambda: L.join({"C": C, "T": float(solver.duration_factor(theta[n_c:]))})
+
+    history, best = [], (np.inf, np.inf, None)
+    for t, (f, J, theta) in zip(times, evals):
+        if f < best[0]:
+            best = (f, J, theta)
+        history.append((float(t), best[0], best[1], motion_x(best[2])))
+    return sol, tr, history
+
+
+def _solve_method(model, method: str, cap_s: float, footprints: str) -> dict:
+    """One method on the kick, "paper" objective; wall time includes building."""
+    from ocp.convert.run import solve_problem
+    problem = kick_problem(model, _paper_options(method, cap_s, footprints))
+    log = IterationLog()
+    t0 = time.perf_counter()
+    if method == "bfgs":
+        sol, tr, history = _solve_bfgs(problem)
+    else:
+        with recording_iterations(log):
+            sol, tr = solve_problem(problem)
+    wall = time.perf_counter() - t0
+    st = sol.stats
+    if method == "bfgs":
+        solve_s = float(st["solve_wall_s"])
+        extra = {"function_evaluations": st["function_evaluations"],
+                 "footprint_penalty": st["footprint_penalty"],
+                 "min_J_any_evaluation": min((J for _, J in st["J_history"]), default=None)}
+    else:
+        history = iterate_history(tr, log)
+        init = st.get("initial_inverse", {})
+        solve_s = float(st["solve_wall_s"]) + float(init.get("solve_wall_s", 0.0))
+        extra = {"initial_inverse_iterations": init.get("iterations"),
+                 "initial_inverse_status": init.get("status"),
+                 "iterates_recorded": len(log.records), "iterates_kinematically_feasible": len(history),
+                 "function_evaluation_s": st.get("function_evaluation_s"),
+                 "solver_internal_s": st.get("solver_internal_s")}
+    m = sol.metrics()
+    rows = [(t, f, J) for t, f, J, *_ in history]
+    on = sol.contact_active
+    drift = np.abs(sol.contact_positions - tr.footprint)[on] if on.any() else np.zeros(1)
+    return {
+        "method": method, "wall_s": wall, "solve_s": solve_s, "other_s": wall - solve_s,
+        "f": float(sol.objective["total"]), "J": float(sol.objective["J"]),
+        "J_scaled": float(sol.objective["J_scaled"]),
+        "iterations": int(sol.iterations), "converged": bool(sol.converged), "status": sol.status,
+        "time_cap_s": cap_s, "n_collocation": tr.N, "n_variables": int(tr.layout.n),
+        "footprints": footprints, "footprint_drift_max_m": float(drift.max()),
+        "tracking_rms_deg": m["tracking_rms_deg"], "tau_ext_rms": m["tau_ext_rms"],
+        "balance_residual_rms": m["balance_residual_rms"], "duration_s": m["duration_s"],
+        "history": rows, "_history": history, "_drift": FootDrift(tr), **extra,
+    }
+
+
+def _speedup(ex_t, other_t, other_solve_s):
+    """(exact's speed-up, "=" or "≥"); ≥ when the other method never got
+    there (its whole run is the lower bound); None when exact never did."""
+    if ex_t is None:
+        return None, None
+    if other_t is not None:
+        return other_t / max(ex_t, 1e-9), "="
+    return other_solve_s / max(ex_t, 1e-9), "≥"
+
+
+def _compare(results: dict[str, dict]) -> dict:
+    ex = results["exact"]
+    # The best J among the solutions whose feet are on their footprints.
+    held = [r for r in results.values() if r["footprint_drift_max_m"] <= KINEMATIC_TOL] or list(results.values())
+    J_best = min(r["J_scaled"] for r in held)
+    targets = {"J": max(J_best * (1 + WITHIN), J_FLOOR), "exact_J": max(ex["J_scaled"] * (1 + WITHIN), J_FLOOR)}
+    out = {"J_best_scaled": J_best, "targets": targets}
+    for r in results.values():
+        for name, value in targets.items():
+            r[f"t_to_{name}_s"] = time_to(r["_history"], value, 2, r["_drift"])
+            r[f"t_to_{name}_feet_anywhere_s"] = time_to(r["_history"], value, 2)
+    for other, tag in (("bfgs", "bfgs"), ("limited-memory", "lbfgs")):
+        o = results[other]
+        for name in targets:
+            val, rel = _speedup(ex[f"t_to_{name}_s"], o[f"t_to_{name}_s"], o["solve_s"])
+            out[f"speedup_exact_vs_{tag}_{name}"] = val
+            out[f"speedup_exact_vs_{tag}_{name}_bound"] = rel
+    bf = results["bfgs"]
+    out["exact_J_at_or_below_bfgs"] = ex["J_scaled"] <= bf["J_scaled"] * (1 + WITHIN) or ex["J_scaled"] <= J_FLOOR
+    sp = out["speedup_exact_vs_bfgs_J"]
+    out["meets_target_50x"] = bool(out["exact_J_at_or_below_bfgs"] and sp is not None and sp >= 50)
+    return out
+
+
+def run_solvers(quick: bool = False) -> dict:
+    base = default_model()
+    model = right_leg_scaled(base, WEAK_SCALE)
+    caps = {m: c[1] if quick else c[0] for m, c in CAPS.items()}
+    res = {m: _solve_method(model, m, caps[m], FOOTPRINTS[m]) for m in ("exact", "limited-memory", "bfgs")}
+    cmp = _compare(res)
+    for r in res.values():          # not data: the iterates and the drift measure
+        del r["_history"], r["_drift"]
+    return {"objective": "paper", "footprints": FOOTPRINTS, "within": WITHIN, "J_floor_scaled": J_FLOOR,
+            "kinematic_tol": KINEMATIC_TOL, "right_leg_scale": WEAK_SCALE, "time_caps_s": caps,
+            "methods": res, "comparison": cmp}
+
+
+def _fmt_ratio(val, rel):
+    """exact's speed-up; below 1 the other method was faster."""
+    if val is None:
+        return "n/a (exact never got there)"
+    text = f"{'≥ ' if rel == '≥' else ''}{val:.3g}×"
+    return text + (f" (the other method {1 / val:.3g}× faster)" if val < 1 and rel == "=" else "")
+
+
+def report_solvers(r: dict) -> str:
+    labels = {"exact": "IPOPT exact Hessian", "limited-memory": "IPOPT limited-memory",
+              "bfgs": "BFGS (paper)"}
+    cols = ["method", "footprints", "cap s", "build+post s", "solve s", "wall s", "iter", "status", "J [SI]",
+            "J scaled", "τ_ext rms", "foot drift mm", "t→best J s", "(feet anywhere)"]
+    meth, c = r["methods"], r["comparison"]
+    any_m = next(iter(meth.values()))
+    rows = [[labels[k], m["footprints"], m["time_cap_s"], m["other_s"], m["solve_s"], m["wall_s"], m["iterations"],
+             m["status"], m["J"], m["J_scaled"], m["tau_ext_rms"], 1e3 * m["footprint_drift_max_m"], m.get("t_to_J_s"),
+             m.get("t_to_J_feet_anywhere_s")]
+            for k, m in meth.items()]
+    lines = [f"\n[1] Conversion solvers — the paper's problem (J of eq. 9 from the capture) on the front kick "
+             f"with the right-leg muscles ×{r['right_leg_scale']}; N={any_m['n_collocation']}, "
+             f"{any_m['n_variables']} variables",
+             table(cols, rows),
+             "footprints: 'fixed' = constraints (IPOPT), 'penalty' = the footprint penalty alone (BFGS); "
+             "build+post = wall − solve; IPOPT solve = initial inverse solve + full solve",
+             f"best J (scaled) = {c['J_best_scaled']:.4g} (among solutions with the feet within "
+             f"{1e3 * r['kinematic_tol']:g} mm of their footprints); 'same J' = within {100 * r['within']:g} % "
+             f"(J ≤ {c['targets']['J']:.4g}; below {r['J_floor_scaled']:g} counts as zero); t→best J counts "
+             f"an iterate only with its feet within {1e3 * r['kinematic_tol']:g} mm of their footprints "
+             f"(all methods alike), '(feet anywhere)' without that condition"]
+    for tag, label in (("bfgs", "BFGS"), ("lbfgs", "L-BFGS")):
+        k = f"speedup_exact_vs_{tag}"
+        lines.append(f"exact vs {label + ':':8} to the best J {_fmt_ratio(c[k + '_J'], c[k + '_J_bound'])};  "
+                     f"to exact's own final J {_fmt_ratio(c[k + '_exact_J'], c[k + '_exact_J_bound'])}")
+    ex, bf = meth["exact"], meth["bfgs"]
+    verdict = "MET" if c["meets_target_50x"] else "NOT MET"
+    if not c["exact_J_at_or_below_bfgs"]:
+        verdict += f" — exact ended at J {ex['J_scaled']:.4g}, BFGS at {bf['J_scaled']:.4g}"
+    lines.append(f"target (exact ≥ 50× faster than BFGS to the same J, at equal or lower J): {verdict}"
+                 + (" (a lower bound: BFGS never got there within its cap)"
+                    if c["speedup_exact_vs_bfgs_J_bound"] == "≥" else ""))
+    return "\n".join(lines)
+
+
+# ---------------------------------------------------------------- 2. one kick, fatigue series
+def run_kick(quick: bool = False) -> dict:
+    from ocp.convert.ipopt import IpoptSolver, WarmStart
+    from ocp.convert.options import ConversionOptions
+    from ocp.convert.run import run_convert
+    from ocp.convert.transcription import BSplineCollocation
+    model = default_model()
+    with tempfile.TemporaryDirectory(prefix="ocp-bench-") as tmp:
+        t0 = time.perf_counter()
+        metrics = run_convert(model, "front-kick", out=Path(tmp) / "kick")
+        wall = time.perf_counter() - t0
+    out = {"kick_conversion_s": wall, "target_s": 10.0, "meets_target": wall < 10.0,
+           "converged": metrics["converged"], "status": metrics["status"],
+           "iterations": metrics["iterations"], "solve_wall_s": metrics["solve_wall_s"],
+           "n_collocation": metrics["n_collocation"], "tracking_rms_deg": metrics["tracking_rms_deg"],
+           "tau_ext_rms": metrics["tau_ext_rms"]}
+    # Fatigue series: one solver, the right leg weakening step by step,
+    # each re-solve warm-started from the previous solution.
+    t0 = time.perf_counter()
+    tr = BSplineCollocation(kick_problem(model, ConversionOptions()))
+    solver = IpoptSolver(tr)
+    build = time.perf_counter() - t0
+    # The first solve starts as solve_problem starts it: from the capture's
+    # own muscle forces (kinematics held), the motion's bound multipliers dropped.
+    t0 = time.perf_counter()
+    held = solver.solve(fix_motion=True)
+    lam_x = held.warm.lam_x.copy()
+    for block in ("C", "T"):
+        lam_x[tr.layout.slices[block][0]] = 0.0
+    prev = first = solver.solve(warm=WarmStart(held.warm.x, lam_x, held.warm.lam_g))
+    first_s = time.perf_counter() - t0
+    right = np.array([m.name.endswith("_r") for m in model.muscles])
+    series = []
+    for s in (FATIGUE_SERIES[::2] if quick else FATIGUE_SERIES):
+        scale = np.where(right, s, 1.0)
+        t0 = time.perf_counter()
+        sol = solver.solve(scale=scale, warm=prev.warm)
+        dt = time.perf_counter() - t0
+        series.append({"right_leg_scale": s, "seconds": dt, "iterations": sol.iterations,
+                       "converged": sol.converged, "status": sol.status,
+                       "J_scaled": sol.objective["J_scaled"],
+                       "tracking_rms_deg": sol.metrics()["tracking_rms_deg"]})
+        prev = sol
+    times = [x["seconds"] for x in series]
+    out["fatigue"] = {"build_s": build, "first_solve_s": first_s,
+                      "first_status": first.status, "first_iterations": first.iterations,
+                      "series": series, "per_resolve_mean_s": float(np.mean(times)),
+                      "per_resolve_max_s": float(np.max(times))}
+    return out
+
+
+def report_kick(r: dict) -> str:
+    f = r["fatigue"]
+    lines = [f"\n[2] Full conversion of the front kick (tracking objective, default model, N={r['n_collocation']})",
+             f"run_convert wall time incl. building: {r['kick_conversion_s']:.2f} s (target < {r['target_s']:g} s: "
+             f"{'MET' if r['meets_target'] else 'NOT MET'}); {r['status']}, {r['iterations']} iterations, "
+             f"solve {r['solve_wall_s']:.2f} s",
+             f"fatigue series: solver built once in {f['build_s']:.2f} s, first solve "
+             f"{f['first_solve_s']:.2f} s ({f['first_status']}, {f['first_iterations']} iter); each re-solve "
+             f"warm-started from the previous one:",
+             table(["right leg ×", "re-solve s", "iter", "status", "J scaled", "tracking rms °"],
+                   [[x["right_leg_scale"], x["seconds"], x["iterations"], x["status"], x["J_scaled"],
+                     x["tracking_rms_deg"]] for x in f["series"]]),
+             f"per re-solve: mean {f['per_resolve_mean_s']:.2f} s, max {f['per_resolve_max_s']:.2f} s"]
+    return "\n".join(lines)
+
+
+# ---------------------------------------------------------------- 3. scaling
+def _timed_conversion(model, options) -> dict:
+    from ocp.convert.run import solve_problem
+    t0 = time.perf_counter()
+    sol, tr = solve_problem(kick_problem(model, options))
+    wall = time.perf_counter() - t0
+    solve = float(sol.stats["solve_wall_s"]) + float(sol.stats.get("initial_inverse", {}).get("solve_wall_s", 0.0))
+    its = sol.iterations + int(sol.stats.get("initial_inverse", {}).get("iterations", 0))
+    return {"n_collocation": tr.N, "n_spans": tr.basis.n_spans, "n_muscles": tr.layout.nm,
+            "n_variables": int(tr.layout.n), "seconds": wall, "solve_s": solve, "build_s": wall - solve,
+            "iterations": sol.iterations, "iterations_incl_initial": its,
+            "solve_s_per_iteration": solve / max(its, 1),
+            "converged": sol.converged, "status": sol.status}
+
+
+def run_scaling(quick: bool = False) -> dict:
+    from ocp.convert.options import ConversionOptions, SolverOptions, TranscriptionOptions
+    model = default_model()
+    capped = SolverOptions(time_cap_s=SCALING_CAP_S)
+    by_n = [_timed_conversion(model, ConversionOptions(transcription=TranscriptionOptions(n_spans=ns),
+                                                       solver=capped))
+            for ns in (N_SPANS_QUICK if quick else N_SPANS)]
+    cap_m = MUSCLE_CAP_S_QUICK if quick else MUSCLE_CAP_S
+    by_m = [_timed_conversion(replace(model, muscles=model.muscles[::step]),
+                              ConversionOptions(solver=SolverOptions(time_cap_s=cap_m)))
+            for step in (MUSCLE_STEPS_QUICK if quick else MUSCLE_STEPS)]
+    for rows in (by_n, by_m):
+        for r in rows:
+            r["seconds_per_point"] = r["seconds"] / r["n_collocation"]
+    return {
+        "scaling": by_n, "scaling_muscles": by_m,
+        "exponent_N_total": fit_exponent([r["n_collocation"] for r in by_n], [r["seconds"] for r in by_n]),
+        "exponent_N_solve": fit_exponent([r["n_collocation"] for r in by_n], [r["solve_s"] for r in by_n]),
+        "exponent_N_build": fit_exponent([r["n_collocation"] for r in by_n], [r["build_s"] for r in by_n]),
+        "exponent_N_per_iteration": fit_exponent([r["n_collocation"] for r in by_n],
+                                                 [r["solve_s_per_iteration"] for r in by_n]),
+        "exponent_muscles_total": fit_exponent([r["n_muscles"] for r in by_m], [r["seconds"] for r in by_m]),
+        "exponent_muscles_per_iteration": fit_exponent([r["n_muscles"] for r in by_m],
+                                                       [r["solve_s_per_iteration"] for r in by_m]),
+        "time_cap_s": SCALING_CAP_S, "muscle_time_cap_s": cap_m,
+    }
+
+
+def report_scaling(r: dict) -> str:
+    cols = ["N", "spans", "muscles", "variables", "build s", "solve s", "total s", "ms/point", "iter (+init)",
+            "ms/iter", "status"]
+    row = lambda x: [x["n_collocation"], x["n_spans"], x["n_muscles"], x["n_variables"], x["build_s"],  # noqa: E731
+                     x["solve_s"], x["seconds"], 1e3 * x["seconds_per_point"],
+                     f"{x['iterations']} (+{x['iterations_incl_initial'] - x['iterations']})",
+                     1e3 * x["solve_s_per_iteration"], x["status"]]
+    fmt = lambda k: "n/a" if r[k] is None else f"{r[k]:.2f}"  # noqa: E731
+    return "\n".join([
+        f"\n[3] Scaling of the kick conversion (tracking objective, 2 Gauss points per span, "
+        f"cap {r['time_cap_s']:g} s each); ms/iter = solve time over IPOPT iterations incl. the initial inverse solve",
+        table(cols, [row(x) for x in r["scaling"]]),
+        f"time ~ N^k: k = {fmt('exponent_N_total')} (total), {fmt('exponent_N_solve')} (solve), "
+        f"{fmt('exponent_N_build')} (build), {fmt('exponent_N_per_iteration')} (per iteration)",
+        f"by number of muscles (every 4th / every 2nd / all; cap {r['muscle_time_cap_s']:g} s per solve):",
+        table(cols, [row(x) for x in r["scaling_muscles"]]),
+        f"time ~ muscles^k: k = {fmt('exponent_muscles_total')} (total), "
+        f"{fmt('exponent_muscles_per_iteration')} (per iteration)",
+    ])

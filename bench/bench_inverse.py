@@ -1,0 +1,67 @@
+"""Inverse mode on OpenSim Moco's 3D walking example: the same model
+(polynomial muscle paths), kinematics, ground reactions, window
+0.48–1.61 s and 58 mesh points as Moco's exampleMocoInverse.  Target:
+under 4 s.  Moco's own time is not measured here: 79 s is the number
+/work/shared/data/PROVENANCE.md quotes for MocoInverse on this machine.
+"""
+from __future__ import annotations
+
+import tempfile
+import time
+from pathlib import Path
+
+from . import SHARED
+
+EXAMPLE = SHARED / "data" / "opensim-core" / "moco_example3DWalking"
+T0, T1, POINTS = 0.48, 1.61, 58
+TARGET_S = 4.0
+MOCO_INVERSE_S = 79.0   # quoted from PROVENANCE.md ("MocoInverse 79 s with them"), not measured
+
+
+def run(quick: bool = False) -> dict:
+    if not EXAMPLE.is_dir():
+        return {"skipped": f"{EXAMPLE} is absent (../shared not mounted)"}
+    from ocp.convert.run import run_inverse
+    from ocp.model import load_model
+    from ocp.motion.external_loads import read_external_loads
+    from ocp.motion.sto import read_sto
+    t0 = time.perf_counter()
+    model = load_model(EXAMPLE / "subject_walk_scaled.osim",
+                       function_based_paths=EXAMPLE / "subject_walk_scaled_FunctionBasedPathSet.xml")
+    table = read_sto(EXAMPLE / "coordinates.sto")
+    # coordinates.sto has no mtp_angle_r/l, which this .osim has as PinJoints:
+    # held at their defaults, as Moco does.
+    filled = [c for c in model.independent_coordinates if c not in table.labels]
+    loads = read_external_loads(EXAMPLE / "grf_walk.xml")
+    read_s = time.perf_counter() - t0
+    with tempfile.TemporaryDirectory(prefix="ocp-bench-") as tmp:
+        t0 = time.perf_counter()
+        metrics = run_inverse(model, table, out=Path(tmp) / "inverse", external_loads=loads,
+                              t0=T0, t1=T1, points=POINTS, fill_missing=True)
+        wall = time.perf_counter() - t0
+    return {
+        "inverse_moco3d_s": wall, "read_inputs_s": read_s, "target_s": TARGET_S, "meets_target": wall < TARGET_S,
+        "converged": metrics["converged"], "status": metrics["status"], "iterations": metrics["iterations"],
+        "solve_wall_s": metrics["solve_wall_s"], "n_collocation": metrics["n_collocation"],
+        "n_muscles": metrics["n_muscles"], "n_coordinates": metrics["n_coordinates"],
+        "tau_ext_rms": metrics["tau_ext_rms"], "balance_residual_rms": metrics["balance_residual_rms"],
+        "coordinates_filled_with_defaults": filled,
+        "moco_inverse_s_quoted": MOCO_INVERSE_S, "moco_source": "PROVENANCE.md (quoted, not measured)",
+        "ratio_moco_quoted_to_ocp": MOCO_INVERSE_S / wall,
+    }
+
+
+def report(r: dict) -> str:
+    if "skipped" in r:
+        return f"\n[5] Inverse mode on the Moco 3D walking example: skipped — {r['skipped']}"
+    filled = (f"; {', '.join(r['coordinates_filled_with_defaults'])} held at default (not in coordinates.sto)"
+              if r["coordinates_filled_with_defaults"] else "")
+    return "\n".join([
+        f"\n[5] Inverse mode on the Moco 3D walking example ({r['n_coordinates']} coordinates, "
+        f"{r['n_muscles']} muscles, {T0}–{T1} s, {r['n_collocation']} points{filled})",
+        f"run_inverse wall time: {r['inverse_moco3d_s']:.2f} s (solve {r['solve_wall_s']:.2f} s, "
+        f"{r['iterations']} iterations, {r['status']}); reading inputs {r['read_inputs_s']:.2f} s",
+        f"target < {r['target_s']:g} s: {'MET' if r['meets_target'] else 'NOT MET'}",
+        f"MocoInverse {r['moco_inverse_s_quoted']:g} s (quoted from PROVENANCE.md, not measured) / ocp: "
+        f"{r['ratio_moco_quoted_to_ocp']:.3g}×",
+    ])

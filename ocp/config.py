@@ -77,6 +77,8 @@ def _describe(tp) -> str:
         return " or ".join(_describe(a) for a in get_args(tp))
     if dataclasses.is_dataclass(tp):
         return "a mapping"
+    if tp is type(None):
+        return "null"
     return getattr(tp, "__name__", str(tp))
 
 
@@ -93,6 +95,9 @@ def _convert(value, tp, path: str, lines: Mapping, source):
         args = get_args(tp)
         if value is None and type(None) in args:
             return None
+        others = [a for a in args if a is not type(None)]
+        if len(others) == 1:        # "X or null": X's own, more precise, message
+            return _convert(value, others[0], path, lines, source)
         errors = []
         for arg in args:
             if arg is type(None):

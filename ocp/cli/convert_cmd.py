@@ -23,7 +23,7 @@ def _convert(args) -> int:
     from ..model import load_model
     model = load_model(args.model)
     metrics = run_convert(model, args.motion, out=args.out, options=_options(args.options),
-                          overwrite=args.overwrite, t0=args.t0, t1=args.t1)
+                          overwrite=args.overwrite, t0=args.t0, t1=args.t1, contact_file=args.contacts)
     _report(args.out, metrics)
     return 0
 
@@ -47,6 +47,11 @@ def _inverse(args) -> int:
                        source=args.motion)
     else:
         table = read_sto(args.motion)
+    if args.contacts and args.external_loads:
+        raise OcpError("measured ground reactions (--external-loads) and contact phases "
+                       "(--contacts) cannot be used together", source=args.contacts)
+    if args.contacts:
+        contacts = ()       # the file's phases replace a built-in motion's own
     if contacts and args.external_loads:
         raise OcpError("a built-in motion is checked with its own contact phases; measured ground "
                        "reactions (--external-loads) and contact phases cannot be used together",
@@ -57,7 +62,7 @@ def _inverse(args) -> int:
     options = _options(args.options) if args.options else None  # None: MocoInverse's muscle settings
     metrics = run_inverse(model, table, out=args.out, external_loads=loads, t0=args.t0, t1=args.t1,
                           points=args.points, overwrite=args.overwrite, options=options,
-                          fill_missing=args.fill_missing, contacts=contacts)
+                          fill_missing=args.fill_missing, contacts=contacts, contact_file=args.contacts)
     _report(args.out, metrics)
     return 0
 
@@ -77,6 +82,8 @@ def register(sub) -> None:
     p.add_argument("--t0", type=float)
     p.add_argument("--t1", type=float)
     p.add_argument("--overwrite", action="store_true", help="replace an existing result in --out")
+    p.add_argument("--contacts", help="contact phases (YAML/JSON: the contact_phases list of 'ocp motion info --model --json', "
+                        "times in s) instead of detecting them")
     p.set_defaults(func=_convert)
 
     q = sub.add_parser("inverse", help="check a captured motion: muscle forces and reserves with the "
@@ -93,6 +100,8 @@ def register(sub) -> None:
                                      "settings (no passive fibre force, active curve 1.5× wider)")
     q.add_argument("--fill-missing", action="store_true",
                    help="hold coordinates the motion lacks at their default values")
+    q.add_argument("--contacts", help="contact phases (YAML/JSON, times in s; see 'ocp convert "
+                                      "--contacts'): the ground acts at their points")
     q.add_argument("--out", required=True)
     q.add_argument("--overwrite", action="store_true")
     q.set_defaults(func=_inverse)

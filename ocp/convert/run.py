@@ -113,22 +113,30 @@ def solve_problem(problem: ConversionProblem, *, initialize: str = "inverse"):
 def run_inverse(model: Model, table: CoordinateTable, *, out, external_loads=None,
                 t0=None, t1=None, points: int | None = None, overwrite: bool = False,
                 options: ConversionOptions | None = None, fill_missing: bool = False,
-                contacts: tuple[ContactPhase, ...] = ()) -> dict:
+                contacts: tuple[ContactPhase, ...] = (), contact_file=None) -> dict:
     """Inverse mode: the kinematics held at the capture.  The ground acts
     through ``external_loads`` (measured) or, at the points of ``contacts``
     (normalised over the whole table), through contact-force unknowns; with
-    neither, the root's residual carries it all."""
+    neither, the root's residual carries it all.  ``contact_file``: phases in
+    the motion's own times (:mod:`ocp.motion.contact_file`), instead of
+    ``contacts``."""
     from ..motion.coordinates import model_coordinates
     from .ipopt import IpoptSolver
     from .transcription import BSplineCollocation
     check_output_dir(out, overwrite=overwrite)
     wall0 = time.perf_counter()
-    if contacts and external_loads is not None:
+    if (contacts or contact_file) and external_loads is not None:
         raise OcpError("give the ground reactions either measured (external loads) or as contact "
                        "phases, not both", source=str(table.source))
     times, q, notes = model_coordinates(table, model, t0=t0, t1=t1, fill_missing=fill_missing)
-    contacts = _window_phases(contacts, float(table.time[0]), float(table.time[-1]),
-                              float(times[0]), float(times[-1]))
+    if contact_file is not None:
+        from ..motion.contact_file import contact_phases_from_file
+        detected = contact_phases_from_file(contact_file, model, times, q)
+        contacts = phases_from_detected(detected, float(times[0]), float(times[-1] - times[0]))
+        notes.append(f"{len(contacts)} contact phases from {contact_file}")
+    else:
+        contacts = _window_phases(contacts, float(table.time[0]), float(table.time[-1]),
+                                  float(times[0]), float(times[-1]))
     # Checking a capture means using its own derivatives: a near-interpolating
     # spline (one span per two frames, or per INVERSE_KNOT_SPACING_S for
     # densely sampled data), as OpenSim's ID tools interpolate.
@@ -188,14 +196,19 @@ def _window_phases(phases, a: float, b: float, w0: float, w1: float) -> tuple[Co
     return tuple(out)
 
 
-def load_capture(model: Model, motion: str, *, t0=None, t1=None):
+def load_capture(model: Model, motion: str, *, t0=None, t1=None, contact_file=None):
     """A motion argument — a built-in name or a coordinate file — as
-    (times, q, contact phases (normalised), notes, label)."""
+    (times, q, contact phases (normalised), notes, label).  The phases are
+    the built-in motion's own, or detected; ``contact_file`` gives them
+    instead (:mod:`ocp.motion.contact_file`)."""
     from ..motion.builtin import RECIPES, make_motion
-    if motion in RECIPES:
+    if motion in RECIPES and not Path(motion).exists():
         mo = make_motion(motion, model)
-        phases = mo.contacts
-        return mo.times, mo.q, phases, [f"built-in motion '{motion}': {mo.description}"], motion
+        notes = [f"built-in motion '{motion}': {mo.description}"]
+        if contact_file is None:
+            return mo.times, mo.q, mo.contacts, notes, motion
+        return (mo.times, mo.q, _phases_from_file(contact_file, model, mo.times, mo.q, notes), notes,
+                motion)
     path = Path(motion)
     if not path.exists():
         raise OcpError(f"no such motion file, and not a built-in motion ({', '.join(RECIPES)})",
@@ -208,6 +221,8 @@ def load_capture(model: Model, motion: str, *, t0=None, t1=None):
                        "first with 'ocp motion import'", source=motion)
     table = read_sto(path)
     times, q, notes = model_coordinates(table, model, t0=t0, t1=t1)
+    if contact_file is not None:
+        return times, q, _phases_from_file(contact_file, model, times, q, notes), notes, path.stem
     detected = detect_contact_phases(model, times, q)
     T = float(times[-1] - times[0])
     phases = phases_from_detected(detected, float(times[0]), T)
@@ -215,12 +230,20 @@ def load_capture(model: Model, motion: str, *, t0=None, t1=None):
     return times, q, phases, notes, path.stem
 
 
+def _phases_from_file(contact_file, model: Model, times, q, notes: list) -> tuple[ContactPhase, ...]:
+    from ..motion.contact_file import contact_phases_from_file
+    detected = contact_phases_from_file(contact_file, model, times, q)
+    phases = phases_from_detected(detected, float(times[0]), float(times[-1] - times[0]))
+    notes.append(f"{len(phases)} contact phases from {contact_file}")
+    return phases
+
+
 def run_convert(model: Model, motion: str, *, out, options: ConversionOptions | None = None,
                 overwrite: bool = False, springs=(), gravity=None, t0=None, t1=None,
-                name: str | None = None) -> dict:
+                name: str | None = None, contact_file=None) -> dict:
     check_output_dir(out, overwrite=overwrite)
     wall0 = time.perf_counter()
-    times, q, phases, notes, label = load_capture(model, motion, t0=t0, t1=t1)
+    times, q, phases, notes, label = load_capture(model, motion, t0=t0, t1=t1, contact_file=contact_file)
     opts = options or ConversionOptions()
     cap = capture_from_samples(model, times, q, transcription=opts.transcription)
     problem = ConversionProblem(model, cap, contacts=phases, springs=tuple(springs), gravity=gravity,

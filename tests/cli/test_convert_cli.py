@@ -180,3 +180,68 @@ def test_inverse_refuses_contacts_and_external_loads_together(tmp_path, capsys):
                               "--out", tmp_path / "out")
     assert rc == 2 and stderr.count("\n") == 1
     assert "cannot be used together" in stderr and str(loads) in stderr
+
+
+# ------------------------------------------------------------ contact phases given in a file
+@pytest.fixture(scope="module")
+def walk_file(tmp_path_factory):
+    """The built-in walk as a coordinate file, and its contact phases in the
+    format of ``ocp motion info --json`` (times in s), footprints left out."""
+    from ocp.model import load_model
+    from ocp.motion.builtin import make_motion
+    folder = tmp_path_factory.mktemp("walkfile")
+    mo = make_motion("walk", load_model("default"))
+    path = folder / "walk.mot"
+    write_sto(path, CoordinateTable(time=mo.times, labels=mo.coordinates, data=mo.q))
+    T = float(mo.times[-1])
+    phases = [{"point": c.point, "t_start": c.start * T, "t_end": c.end * T} for c in mo.contacts]
+    contacts = folder / "phases.json"
+    contacts.write_text(json.dumps({"contact_phases": phases}))
+    return path, contacts, mo
+
+
+def test_inverse_with_contact_phases_from_a_file(walk_file, tmp_path, capsys):
+    path, contacts, mo = walk_file
+    weight = 75.16 * 9.80665
+    out = tmp_path / "with"
+    rc, _, stderr = _run(capsys, "inverse", "default", path, "--contacts", contacts, "--points", 40, "--out", out)
+    assert rc == 0, stderr
+    metrics = json.loads((out / "metrics.json").read_text())
+    problem = json.loads((out / "problem.json").read_text())
+    assert len(problem["contacts"]) == len(mo.contacts)
+    # The footprints taken at mid-phase are the walk's own (it keeps to them within 2 mm).
+    own = {(c.point, round(c.start, 6)): c.footprint for c in mo.contacts}
+    for c in problem["contacts"]:
+        np.testing.assert_allclose(c["footprint"], own[(c["point"], round(c["start"], 6))], atol=0.003)
+    assert metrics["reserve_rms"]["pelvis_ty"] < 0.01 * weight
+    # Without the phases the root carries the body's weight.
+    out2 = tmp_path / "without"
+    rc, _, stderr = _run(capsys, "inverse", "default", path, "--points", 40, "--out", out2)
+    assert rc == 0, stderr
+    assert json.loads((out2 / "metrics.json").read_text())["reserve_rms"]["pelvis_ty"] > 0.5 * weight
+
+
+@pytest.mark.parametrize("entry, expected", [
+    ({"point": "heel_of_the_hand", "t_start": 0.0, "t_end": 0.5}, "contact_phases[0].point"),
+    ({"point": "heel_medial_r", "t_start": 0.5, "t_end": 0.2}, "must be before t_end"),
+    ({"point": "heel_medial_r", "t_start": 3.0, "t_end": 4.0}, "lies outside the motion"),
+    ({"point": "heel_medial_r", "t_begin": 0.0, "t_end": 0.5}, "unknown key"),
+    ({"point": "heel_medial_r", "t_start": 0.0, "t_end": 0.5, "footprint": [0.1, 0.0]}, "3 items"),
+])
+def test_bad_contact_files_are_one_line_and_write_nothing(walk_file, tmp_path, capsys, entry, expected):
+    path, _, _ = walk_file
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("contact_phases:\n  - " + json.dumps(entry) + "\n")
+    for command in ("inverse", "convert"):
+        out = tmp_path / command
+        rc, stdout, stderr = _run(capsys, command, "default", path, "--contacts", bad, "--out", out)
+        assert rc == 2 and stdout == "", stderr
+        assert stderr.count("\n") == 1 and str(bad) in stderr and expected in stderr, stderr
+        assert _nothing_written(out)
+
+
+def test_contacts_and_external_loads_together_are_refused(walk_file, tmp_path, capsys):
+    path, contacts, _ = walk_file
+    rc, _, stderr = _run(capsys, "inverse", "default", path, "--contacts", contacts,
+                         "--external-loads", tmp_path / "grf.xml", "--out", tmp_path / "out")
+    assert rc == 2 and "cannot be used together" in stderr and str(contacts) in stderr

@@ -8,14 +8,8 @@ from ..errors import OcpError
 
 
 def _options(path):
-    from ..config import from_dict, load_yaml
-    from ..convert.options import ConversionOptions
-    if path is None:
-        return ConversionOptions()
-    data = load_yaml(path)
-    if not isinstance(data, dict):
-        raise OcpError("expected a mapping of conversion options at the top level", source=path)
-    return from_dict(ConversionOptions, data, source=path)
+    from ..convert.options import ConversionOptions, load_options
+    return ConversionOptions() if path is None else load_options(path)
 
 
 def _convert(args) -> int:

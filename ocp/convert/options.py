@@ -150,3 +150,14 @@ class ConversionOptions:
             return 1.0, 1.0
         r = 1.0 / self.weights.residual
         return r, (1.0 if self.contact.footprints == "penalty" else r)
+
+
+def load_options(path) -> ConversionOptions:
+    """Conversion options from a YAML file (any subset of the tree; unknown
+    keys and wrong types are one-line errors naming the key and line)."""
+    from ..config import from_dict, load_yaml
+    from ..errors import ScenarioError
+    data = load_yaml(path)
+    if not isinstance(data, dict):
+        raise ScenarioError("expected a mapping of conversion options at the top level", source=path)
+    return from_dict(ConversionOptions, data, source=path)

@@ -238,3 +238,27 @@ def test_weakened_leg_kicks_lower_without_help(weak_kick, capture_ranges):
     # The weakness is where it was put: the right leg's muscles saturate, not the left's.
     right = np.array([m.endswith("_r") for m in sol.muscles])
     assert sol.activations[:, right].max() > 0.99
+
+
+@pytest.mark.parametrize("which", ["intact_kick", "weak_kick"])
+def test_converted_kick_is_balanced_on_its_footprints(which, request):
+    """At every sample of a converted kick: the ground reactions are
+    unilateral and inside the friction pyramid (μ = 0.8), they supply the
+    ground wrench the motion needs, so its ZMP is their centre of pressure
+    and lies inside the support polygon of the points on the ground, which
+    sit on their footprints."""
+    from ocp.physics.balance import distance_outside
+    _, sol, _ = request.getfixturevalue(which)
+    lam, on = sol.contact_forces, sol.contact_active
+    weight = float(np.abs(sol.ground_force[:, 1]).mean())
+    assert lam[..., 1].min() > -1e-6 * weight
+    for axis in (0, 2):                                                 # the pyramid's faces
+        assert (np.abs(lam[..., axis]) <= 0.8 * lam[..., 1] + 1e-6 * weight).all()
+    assert np.abs(lam[~on]).max() < 1e-6 * weight                     # no force off the ground
+    np.testing.assert_allclose(lam.sum(axis=1), sol.ground_force, atol=1e-3 * weight)
+    for j in range(len(sol.t)):
+        zmp, cop = sol.zmp[j, [0, 2]], sol.cop[j, [0, 2]]
+        assert np.linalg.norm(zmp - cop) < 1e-3, (j, zmp, cop)
+        assert distance_outside(zmp, sol.support_polygon(j)) < 1e-3, j
+    fp = sol.contact_positions[on]
+    assert np.abs(fp[:, 1]).max() < 1e-3                                # on the ground plane

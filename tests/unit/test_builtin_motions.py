@@ -175,3 +175,54 @@ def test_walk_zmp_stays_in_the_support_polygon(model, walk):
     assert force[:, 1].min() > 0.5 * weight and force[:, 1].max() < 1.6 * weight
     # Within the friction the conversion allows (μ = 0.8).
     assert (np.hypot(force[:, 0], force[:, 2]) / force[:, 1]).max() < 0.3
+
+
+# ---------------------------------------------------------------- the kicks
+def _on_ground_whole_clip(motion, points):
+    return all(any(c.point == p and c.start <= 1e-9 and c.end >= 1 - 1e-9 for c in motion.contacts)
+               for p in points)
+
+
+def _airborne_span(motion, points):
+    """(start, end) normalised time when none of ``points`` is on the ground."""
+    s = np.linspace(0, 1, 1001)
+    down = np.zeros_like(s, bool)
+    for c in motion.contacts:
+        if c.point in points:
+            down |= (s >= c.start) & (s <= c.end)
+    up = s[~down]
+    return (float(up.min()), float(up.max())) if up.size else None
+
+
+@pytest.mark.parametrize("name", ["front-kick", "side-kick"])
+def test_kick_stands_on_the_left_foot_and_returns(model, motions, name):
+    mo = motions[name]
+    assert 1.2 <= mo.times[-1] <= 2.2
+    assert _on_ground_whole_clip(mo, builtin.FOOT_L)
+    span = _airborne_span(mo, builtin.FOOT_R)
+    assert span is not None and span[1] - span[0] >= 0.4          # the kicking foot is up a while
+    rot = np.array([model.coordinate(c).motion_type == "rotational" for c in mo.coordinates])
+    # Back to the stance it began in (the trunk's sideways lean settles last: 6.6° at most).
+    assert np.degrees(np.abs(mo.q[-1] - mo.q[0])[rot]).max() < 8.0
+
+
+def test_front_kick_chambers_then_snaps(motions):
+    mo = motions["front-kick"]
+    hip, knee = _deg(mo, "hip_flexion_r"), -_deg(mo, "knee_angle_r")
+    s = (mo.times - mo.times[0]) / (mo.times[-1] - mo.times[0])
+    up0, up1 = _airborne_span(mo, builtin.FOOT_R)
+    assert 45 <= hip.max() <= 75 and up0 < s[np.argmax(hip)] < up1
+    i_chamber = int(np.argmax(knee))
+    assert knee[i_chamber] >= 80                                    # knee tucked up
+    after = knee[i_chamber:][s[i_chamber:] <= up1]
+    assert knee[i_chamber] - after.min() >= 50                      # then the snap extends it
+    assert np.abs(_deg(mo, "hip_adduction_r")).max() < 15           # in the sagittal plane
+
+
+def test_side_kick_abducts_and_leans_away(motions):
+    mo = motions["side-kick"]
+    abduction = -_deg(mo, "hip_adduction_r")
+    lean = _deg(mo, "lumbar_bending")
+    assert 25 <= abduction.max() <= 50
+    assert 8 <= lean.max() <= 25 and abs(np.argmax(lean) - np.argmax(abduction)) <= 0.1 * len(lean)
+    assert _deg(mo, "hip_flexion_r").max() < abduction.max() + 5

@@ -1,16 +1,34 @@
-"""``ocp motion``: look at captured motion files.
+"""``ocp motion``: look at captured motion files, and export model motions.
 
     ocp motion info FILE [--skeleton FILE.asf] [--json]
 
 prints the format, frame count, rate, duration, channel names and every
 warning the reader raised (a lying header, a column in the wrong unit, a
 guessed length unit).
+
+    ocp motion export MOTION.mot --model MODEL [--source SRC.bvh [--mapping NAME|FILE]
+                      [--no-scale]] [--skeleton FILE.asf] [--t0 S --t1 S]
+                      -o OUT.(bvh|csv|mot) [--overwrite] [--json]
+
+writes a model-coordinate motion (``ocp motion import``'s or ``ocp convert``'s
+motion.mot) in another form.  ``.csv``: time and one column per coordinate,
+the unit in each header (``hip_flexion_r [deg]``, ``pelvis_tx [m]``).
+``.mot``: the OpenSim motion again, in degrees (a window, a file in radians
+normalised).  ``.bvh``: the motion applied back onto the source skeleton
+(``--source``, the BVH it was imported from) with the hierarchy, channel
+layout and length unit of that file: the import is redone (same model,
+mapping, sizing and window) to find how each source joint sits on its model
+body, and that is carried onto the new motion (see
+:func:`ocp.motion.retarget.apply_to_source`).  For .bvh, --t0/--t1 name the
+source window the motion was imported from (default: the motion's own time
+span); for .csv/.mot they cut the rows written.
 """
 from __future__ import annotations
 
 import argparse
 import importlib
 import json
+import math
 
 # Further `ocp motion` actions live in their own modules, each exposing
 # ``register(actions)`` (``actions`` is the sub-parser group below); missing
@@ -34,6 +52,33 @@ def register(subparsers) -> None:
                                       "contact phases of the motion on that model (markers and "
                                       "skeletons are retargeted onto it first)")
     info.set_defaults(func=_info)
+
+    exp = sub.add_parser("export", help="write a model motion (.mot) as CSV, .mot, or BVH "
+                                        "on its source skeleton",
+                         description="Write a model-coordinate motion as .csv, .mot, or as "
+                                     ".bvh on the source skeleton it was imported from.")
+    exp.add_argument("motion", metavar="MOTION.mot", help="model coordinates (.mot/.sto), e.g. "
+                                                          "a result folder's motion.mot")
+    exp.add_argument("--model", required=True, metavar="MODEL",
+                     help="the model of the motion: 'default', a native .json or an .osim "
+                          "(for .bvh: the model given to 'ocp motion import')")
+    exp.add_argument("--source", metavar="SRC.bvh",
+                     help="the BVH the motion was imported from (needed for .bvh output)")
+    exp.add_argument("--mapping", metavar="NAME|FILE",
+                     help="the mapping the import used (default: chosen as import does)")
+    exp.add_argument("--skeleton", metavar="FILE.asf", help="ASF skeleton of an .amc source "
+                                                            "(writing ASF/AMC is not supported)")
+    exp.add_argument("--no-scale", action="store_true",
+                     help="the import used --no-scale (the model as it is sized)")
+    exp.add_argument("--t0", type=float, metavar="S",
+                     help=".csv/.mot: first time written; .bvh: the import's --t0")
+    exp.add_argument("--t1", type=float, metavar="S",
+                     help=".csv/.mot: last time written; .bvh: the import's --t1")
+    exp.add_argument("-o", "--output", required=True, metavar="OUT",
+                     help="file to write: .bvh, .csv or .mot")
+    exp.add_argument("--overwrite", action="store_true", help="replace an existing output file")
+    exp.add_argument("--json", action="store_true", help="print a final JSON summary line")
+    exp.set_defaults(func=_export)
 
     for name in ACTION_MODULES:
         try:
@@ -97,3 +142,142 @@ def contact_phases(path, model_spec, *, skeleton=None) -> list[dict]:
         times, q, _ = model_coordinates(table, model, allow_extra=True)
     return [{"point": d.point, "t_start": d.t_start, "t_end": d.t_end, "footprint": list(d.footprint)}
             for d in detect_contact_phases(model, times, q)]
+
+
+# --------------------------------------------------------------------------- export
+EXPORT_FORMATS = (".bvh", ".csv", ".mot")
+
+
+def _coordinate_units(model, labels) -> dict[str, str]:
+    from ..motion.ik import rotational_coordinates
+
+    rotational = set(rotational_coordinates(model))
+    units = {}
+    for label in labels:
+        c = model.coordinate(label)
+        if label in rotational:
+            units[label] = "deg"
+        elif c.motion_type == "translational" or {
+                ax.kind for j in model.joints for ax in j.axes if label in ax.coordinates
+        } == {"translation"}:
+            units[label] = "m"
+        else:
+            units[label] = "-"
+    return units
+
+
+def _export(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from ..errors import OcpError
+    from ..io import atomic_write_text
+    from ..model import load_model
+    from ..motion.ik import rotational_coordinates
+    from ..motion.read import read_motion
+    from ..motion.table import CoordinateTable
+
+    out = Path(args.output)
+    fmt = out.suffix.lower()
+    if fmt not in EXPORT_FORMATS:
+        raise OcpError(f"unknown output type {out.suffix or '(no extension)'!r}; give "
+                       f"{', '.join(EXPORT_FORMATS[:-1])} or {EXPORT_FORMATS[-1]}", source=out)
+    if out.is_dir():
+        raise OcpError("is a directory; give a file name", source=out)
+    if out.exists() and not args.overwrite:
+        raise OcpError("already exists; pass --overwrite to replace it", source=out)
+    if fmt == ".bvh":
+        if not args.source:
+            raise OcpError("writing .bvh needs --source, the BVH the motion was imported from",
+                           source=out)
+        src = Path(args.source)
+        kind = src.suffix.lower()
+        if kind in (".amc", ".asf"):
+            raise OcpError("writing back onto an ASF/AMC skeleton is not supported; give the "
+                           ".bvh the motion was imported from, or export .csv or .mot",
+                           source=src)
+        if kind != ".bvh":
+            raise OcpError("is not a BVH; writing .bvh needs the BVH skeleton the motion was "
+                           "imported from", source=src)
+        if args.skeleton:
+            raise OcpError("--skeleton is only for .amc sources", source=args.skeleton)
+    else:
+        extra = [flag for flag, v in (("--source", args.source), ("--mapping", args.mapping),
+                                      ("--skeleton", args.skeleton),
+                                      ("--no-scale", args.no_scale)) if v]
+        if extra:
+            raise OcpError(f"{', '.join(extra)} {'is' if len(extra) == 1 else 'are'} only for "
+                           ".bvh output", source=out)
+
+    motion_path = Path(args.motion)
+    table = read_motion(motion_path)
+    if not isinstance(table, CoordinateTable):
+        raise OcpError("is not a model-coordinate motion; give a .mot or .sto", source=motion_path)
+    if table.n_frames == 0:
+        raise OcpError("holds no rows", source=motion_path)
+    model = load_model(args.model)
+    known = set(model.coordinate_names)
+    lacks = [c for c in table.labels if c not in known]
+    if lacks:
+        raise OcpError(f"columns the model '{model.name}' lacks: {', '.join(lacks)}; give the "
+                       "model the motion belongs to", source=motion_path)
+
+    summary: dict = {}
+    if fmt == ".bvh":
+        from ..motion.bvh import format_bvh
+        from ..motion.retarget import apply_to_source, retarget
+
+        missing = [c for c in model.independent_coordinates if c not in table.labels]
+        if missing:
+            raise OcpError(f"missing columns for model coordinates: {', '.join(missing)}",
+                           source=motion_path)
+        table.select(list(model.independent_coordinates)).check_finite()
+        source = read_motion(src)
+        t0 = float(table.time[0]) if args.t0 is None else args.t0
+        t1 = float(table.time[-1]) if args.t1 is None else args.t1
+        # The import again, on the same window: how each source joint sits on
+        # its model body, which apply_to_source carries onto the new motion.
+        result = retarget(source, model, mapping=args.mapping, t0=t0, t1=t1,
+                          scale=not args.no_scale)
+        back = apply_to_source(source, table, result)
+        text = format_bvh(back)
+        frames = back.n_frames
+        summary.update(source=str(src), mapping=result.report["mapping"],
+                       source_window=result.report["time"],
+                       reference_rms_m=result.report["marker_rms_m"],
+                       frame_time=back.frame_time,
+                       driven_joints=[name for name, _ in result.mapping.segments])
+    else:
+        if args.t0 is not None or args.t1 is not None:
+            lo = float(table.time[0]) if args.t0 is None else args.t0
+            hi = float(table.time[-1]) if args.t1 is None else args.t1
+            table = table.window(lo, hi)
+        rotational = rotational_coordinates(model)
+        if fmt == ".csv":
+            from ..motion.csv_io import format_csv
+            if not table.in_degrees:      # angles are written in degrees
+                from dataclasses import replace
+                scale = [180.0 / math.pi if c in rotational else 1.0 for c in table.labels]
+                table = replace(table, data=table.data * scale, in_degrees=True)
+            text = format_csv(table, units=_coordinate_units(model, table.labels))
+        else:
+            from ..motion.sto import format_sto
+            text = format_sto(table, in_degrees=True, rotational=rotational,
+                              name=table.name or "ocp motion export")
+        frames = table.n_frames
+        summary["columns"] = len(table.labels)
+    atomic_write_text(out, text)
+    summary = {"output": str(out), "frames": frames, "format": fmt[1:],
+               "motion": str(motion_path), **summary, "warnings": list(table.warnings)}
+    if args.json:
+        print(json.dumps(summary))
+        return 0
+    line = f"{out}: {frames} frames as {fmt[1:]}"
+    if fmt == ".bvh":
+        line += (f" on {src.name} (mapping {Path(summary['mapping']).stem}; driven joints: "
+                 f"{', '.join(summary['driven_joints'])})")
+    else:
+        line += f", {summary['columns']} coordinates"
+    print(line)
+    for w in summary["warnings"]:
+        print(f"  warning: {w}")
+    return 0

@@ -1,0 +1,78 @@
+"""The solver's options on the analytic muscle pendulum (tests/convert/
+test_known_cases.py): the limited-memory Hessian, JIT-compiled NLP functions
+and warm-started re-solves reach the solution the exact, cold, interpreted
+solve reaches — the one the closed form predicts."""
+from __future__ import annotations
+
+import shutil
+
+import numpy as np
+import pytest
+
+from ocp.convert.ipopt import IpoptSolver
+from ocp.convert.options import ConversionOptions, SolverOptions, TranscriptionOptions
+from ocp.convert.run import solve_problem
+from ocp.convert.transcription import BSplineCollocation
+from tests.convert.test_known_cases import hold, max_holdable_angle, pendulum_problem, swing
+
+TRANSCRIPTION = TranscriptionOptions(n_spans=8, muscle_paths="geometric")
+
+
+def _hold(solver: SolverOptions):
+    opts = ConversionOptions(transcription=TRANSCRIPTION, solver=solver)
+    return pendulum_problem(hold, 3.0, n_spans=8, options=opts)
+
+
+def _settled_deg(sol):
+    return np.degrees(sol.q[sol.s >= 0.7, 0])
+
+
+@pytest.fixture(scope="module")
+def exact():
+    sol, _ = solve_problem(_hold(SolverOptions()))
+    assert sol.converged, sol.status
+    np.testing.assert_allclose(_settled_deg(sol), np.degrees(max_holdable_angle()), atol=0.3)
+    return sol
+
+
+def test_limited_memory_returns_a_feasible_swing_unchanged():
+    """The feasible swing (no supplementary torque needed) comes back as
+    captured with the limited-memory Hessian too.  (On the impossible hold
+    it stops elsewhere: measured 43° against the analytic 50.8° at tolerance
+    1e-4, not converged in 1000 iterations at 1e-6 — the exact Hessian is the
+    default for that reason.)"""
+    opts = ConversionOptions(transcription=TRANSCRIPTION,
+                             solver=SolverOptions(hessian="limited-memory", max_iterations=1000))
+    sol, _ = solve_problem(pendulum_problem(swing, 2.0, n_spans=8, options=opts))
+    assert sol.converged, sol.status
+    assert sol.stats["hessian"] == "limited-memory"
+    m = sol.metrics()
+    assert m["tracking_rms_deg"] < 0.1 and m["balance_residual_rms"] < 1e-3
+    assert sol.duration == pytest.approx(2.0, rel=0.01)
+
+
+@pytest.mark.skipif(shutil.which("gcc") is None and shutil.which("cc") is None, reason="no C compiler")
+def test_jit_compiled_functions_give_the_same_solution(exact):
+    sol, _ = solve_problem(_hold(SolverOptions(jit=True)))
+    assert sol.converged, sol.status
+    assert sol.iterations == exact.iterations
+    np.testing.assert_allclose(sol.q, exact.q, atol=1e-8)
+    np.testing.assert_allclose(sol.forces, exact.forces, rtol=1e-6, atol=1e-6)
+
+
+def test_warm_started_resolve_matches_a_cold_solve_in_fewer_iterations():
+    """A fatigue step: the same solver re-solved with the muscle at 80 %,
+    warm-started from the full-strength solution, lands where a cold solve of
+    the weakened problem lands, in fewer iterations, and lower (a weaker
+    muscle holds the link at a smaller angle)."""
+    problem = _hold(SolverOptions())
+    solver = IpoptSolver(BSplineCollocation(problem))
+    strong = solver.solve(warm=solver.solve(fix_motion=True).warm)
+    assert strong.converged, strong.status
+    warm = solver.solve(scale=np.array([0.8]), warm=strong.warm)
+    cold = solver.solve(scale=np.array([0.8]))
+    assert warm.converged and cold.converged, (warm.status, cold.status)
+    np.testing.assert_allclose(warm.q[:, 0], cold.q[:, 0], atol=np.radians(0.05))
+    assert warm.iterations < cold.iterations
+    assert _settled_deg(warm).mean() < _settled_deg(strong).mean() - 2.0
+    assert warm.metrics()["balance_residual_rms"] < 1e-3

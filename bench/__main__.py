@@ -78,18 +78,23 @@ def _headline(results: dict) -> dict:
     out = {}
     sol = results.get("solvers")
     if sol and "methods" in sol:
-        m, c = sol["methods"], sol["comparison"]
-        for key, name in (("exact", "ipopt_exact"), ("limited-memory", "ipopt_lbfgs"), ("bfgs", "bfgs")):
+        m, c = sol["methods"], sol["comparisons"]
+        for key, name in (("exact", "ipopt_exact"), ("limited-memory", "ipopt_lbfgs"), ("bfgs", "bfgs"),
+                          ("exact-tracking", "ipopt_exact_tracking")):
             out[f"{name}_s"] = m[key]["wall_s"]
             out[f"{name}_solve_s"] = m[key]["solve_s"]
             out[f"J_{name}"] = m[key]["J"]
             out[f"J_scaled_{name}"] = m[key]["J_scaled"]
             out[f"iterations_{name}"] = m[key]["iterations"]
             out[f"converged_{name}"] = m[key]["converged"]
-            out[f"t_to_best_J_{name}_s"] = m[key]["t_to_J_s"]
-        for k in ("speedup_exact_vs_bfgs_J", "speedup_exact_vs_bfgs_J_bound", "speedup_exact_vs_lbfgs_J",
-                  "speedup_exact_vs_lbfgs_J_bound", "meets_target_50x"):
-            out[k] = c[k]
+        same, prod = c["same_objective"], c["product"]
+        for k, sp in same["speedups"].items():
+            out[f"speedup_exact_vs_{k}"] = sp["ratio"]
+            out[f"speedup_exact_vs_{k}_bound"] = sp["relation"]
+        out["speedup_exact_tracking_vs_bfgs_J"] = prod["speedups"]["bfgs_J"]["ratio"]
+        out["speedup_exact_tracking_vs_bfgs_J_bound"] = prod["speedups"]["bfgs_J"]["relation"]
+        out["meets_target_50x_same_objective"] = same["meets_target_50x"]
+        out["meets_target_50x_product"] = prod["meets_target_50x"]
     kick = results.get("kick")
     if kick and "kick_conversion_s" in kick:
         out["kick_conversion_s"] = kick["kick_conversion_s"]

@@ -1,14 +1,17 @@
 """Conversion benchmarks on the default model and the built-in front kick.
 
-* :func:`run_solvers` — IPOPT exact Hessian, IPOPT limited-memory and the
-  paper's BFGS on the paper's problem: J of eq. 9 from the capture
-  (``objective: paper``), on the front kick with the right-leg muscles
-  weakened (infeasible as captured, so there is something to solve).  Each
+* :func:`run_solvers` — on the front kick with the right-leg muscles
+  weakened (infeasible as captured, so there is something to solve), from
+  the capture: IPOPT exact Hessian, IPOPT limited-memory and the paper's BFGS
+  on the paper's problem (J of eq. 9, ``objective: paper``), and IPOPT exact
+  as ``ocp convert`` runs it (tracking objective, J weighted 1e6).  Each
   method holds the footprints as it can: IPOPT as constraints (the paper:
   "the footprints are set as constraints"), BFGS, unconstrained, by the
-  footprint penalty; each reports its footprint drift.  Reported: final J,
-  and the time each needed to get within 1 % of the best J any of them
-  found.  (Measured while choosing this: with the penalty instead of the
+  footprint penalty; each reports its drift.  Two comparisons, both on J:
+  the three methods on one objective, and the product's conversion against
+  BFGS — the time each needs to get within 1 % of the best J of its group,
+  counting only iterates whose feet are within 0.1 mm of their footprints.
+  (Measured while choosing this: with the penalty instead of the
   constraints IPOPT needs ~330 iterations instead of 25 — the stiff penalty
   is what the constraints avoid.)
 * :func:`run_kick` — one full conversion (tracking objective) through
@@ -46,8 +49,16 @@ KINEMATIC_TOL = 1e-4     # m (footprints), body weights (friction rows)
 WEAK_SCALE = 0.3
 FATIGUE_SERIES = (0.8, 0.6, 0.5, 0.4, 0.3)   # the kick stays feasible down to about 0.5
 # Time caps in s (full run, --quick) and how each method holds the footprints.
-CAPS = {"exact": (120.0, 30.0), "limited-memory": (60.0, 20.0), "bfgs": (300.0, 30.0)}
-FOOTPRINTS = {"exact": "fixed", "limited-memory": "fixed", "bfgs": "penalty"}
+# method: (solver, objective, footprints, time cap full, quick).  "exact-
+# tracking" is IPOPT as `ocp convert` runs it (the tracking objective, J
+# weighted 1e6): compared with BFGS on J too, it answers "how much sooner
+# does the product reach a motion at least as feasible as the paper's".
+METHODS = {
+    "exact": ("exact", "paper", "fixed", 120.0, 30.0),
+    "limited-memory": ("limited-memory", "paper", "fixed", 60.0, 20.0),
+    "bfgs": ("bfgs", "paper", "penalty", 400.0, 30.0),
+    "exact-tracking": ("exact", "tracking", "fixed", 120.0, 30.0),
+}
 N_SPANS = (12, 25, 50, 100)          # × 2 Gauss points: N = 24, 50, 100, 200
 N_SPANS_QUICK = (12, 25)
 MUSCLE_STEPS = (4, 2, 1)             # keep every 4th, every 2nd, all muscles
@@ -221,16 +232,18 @@ def time_to(history, target: float, column: int = 1, drift=None) -> float | None
 
 
 # ---------------------------------------------------------------- 1. solvers
-def _paper_options(method: str, cap_s: float, footprints: str):
-    """The paper objective (J, and the regularisers at their tracking sizes
-    beside it); footprints as the method can hold them."""
+def _options(method: str, cap_s: float):
+    """The method's options: the paper objective (J, and the regularisers at
+    their tracking sizes beside it) or the tracking one; footprints as the
+    method can hold them."""
     from ocp.convert.options import ContactOptions, ConversionOptions, SolverOptions
-    if method == "bfgs":
+    solver_name, objective, footprints = METHODS[method][:3]
+    if solver_name == "bfgs":
         # The time cap, not an iteration count, is what stops the baseline.
         solver = SolverOptions(method="bfgs", time_cap_s=cap_s, max_iterations=10 ** 6)
     else:
-        solver = SolverOptions(hessian=method, time_cap_s=cap_s)
-    return ConversionOptions(objective="paper", contact=ContactOptions(footprints=footprints), solver=solver)
+        solver = SolverOptions(hessian=solver_name, time_cap_s=cap_s)
+    return ConversionOptions(objective=objective, contact=ContactOptions(footprints=footprints), solver=solver)
 
 
 def _solve_bfgs(problem):
@@ -269,10 +282,11 @@ def _solve_bfgs(problem):
     return sol, tr, history
 
 
-def _solve_method(model, method: str, cap_s: float, footprints: str) -> dict:
-    """One method on the kick, "paper" objective; wall time includes building."""
+def _solve_method(model, method: str, cap_s: float) -> dict:
+    """One method on the kick; wall time includes building."""
     from ocp.convert.run import solve_problem
-    problem = kick_problem(model, _paper_options(method, cap_s, footprints))
+    problem = kick_problem(model, _options(method, cap_s))
+    footprints = problem.options.contact.footprints
     log = IterationLog()
     t0 = time.perf_counter()
     if method == "bfgs":
@@ -301,7 +315,7 @@ def _solve_method(model, method: str, cap_s: float, footprints: str) -> dict:
     on = sol.contact_active
     drift = np.abs(sol.contact_positions - tr.footprint)[on] if on.any() else np.zeros(1)
     return {
-        "method": method, "wall_s": wall, "solve_s": solve_s, "other_s": wall - solve_s,
+        "method": method, "objective": problem.options.objective, "wall_s": wall, "solve_s": solve_s, "other_s": wall - solve_s,
         "f": float(sol.objective["total"]), "J": float(sol.objective["J"]),
         "J_scaled": float(sol.objective["J_scaled"]),
         "iterations": int(sol.iterations), "converged": bool(sol.converged), "status": sol.status,
@@ -323,41 +337,46 @@ def _speedup(ex_t, other_t, other_solve_s):
     return other_solve_s / max(ex_t, 1e-9), "≥"
 
 
-def _compare(results: dict[str, dict]) -> dict:
-    ex = results["exact"]
-    # The best J among the solutions whose feet are on their footprints.
-    held = [r for r in results.values() if r["footprint_drift_max_m"] <= KINEMATIC_TOL] or list(results.values())
+def _compare(results: dict[str, dict], ex_key: str, others: tuple[str, ...]) -> dict:
+    """Time of ``ex_key`` and of each of ``others`` to the best J any of them
+    reached with the feet on their footprints."""
+    group = {k: results[k] for k in (ex_key, *others)}
+    ex = group[ex_key]
+    held = [r for r in group.values() if r["footprint_drift_max_m"] <= KINEMATIC_TOL] or list(group.values())
     J_best = min(r["J_scaled"] for r in held)
     targets = {"J": max(J_best * (1 + WITHIN), J_FLOOR), "exact_J": max(ex["J_scaled"] * (1 + WITHIN), J_FLOOR)}
-    out = {"J_best_scaled": J_best, "targets": targets}
-    for r in results.values():
-        for name, value in targets.items():
-            r[f"t_to_{name}_s"] = time_to(r["_history"], value, 2, r["_drift"])
-            r[f"t_to_{name}_feet_anywhere_s"] = time_to(r["_history"], value, 2)
-    for other, tag in (("bfgs", "bfgs"), ("limited-memory", "lbfgs")):
-        o = results[other]
+    out = {"methods": [ex_key, *others], "J_best_scaled": J_best, "targets": targets, "speedups": {}}
+    times = {}
+    for k, r in group.items():
+        times[k] = {name: time_to(r["_history"], value, 2, r["_drift"]) for name, value in targets.items()}
+        times[k]["J_feet_anywhere"] = time_to(r["_history"], targets["J"], 2)
+    out["t_to_s"] = times
+    for other in others:
         for name in targets:
-            val, rel = _speedup(ex[f"t_to_{name}_s"], o[f"t_to_{name}_s"], o["solve_s"])
-            out[f"speedup_exact_vs_{tag}_{name}"] = val
-            out[f"speedup_exact_vs_{tag}_{name}_bound"] = rel
-    bf = results["bfgs"]
-    out["exact_J_at_or_below_bfgs"] = ex["J_scaled"] <= bf["J_scaled"] * (1 + WITHIN) or ex["J_scaled"] <= J_FLOOR
-    sp = out["speedup_exact_vs_bfgs_J"]
-    out["meets_target_50x"] = bool(out["exact_J_at_or_below_bfgs"] and sp is not None and sp >= 50)
+            val, rel = _speedup(times[ex_key][name], times[other][name], group[other]["solve_s"])
+            out["speedups"][f"{other}_{name}"] = {"ratio": val, "relation": rel}
+    bf = group["bfgs"]
+    ok = ex["J_scaled"] <= bf["J_scaled"] * (1 + WITHIN) or ex["J_scaled"] <= J_FLOOR
+    sp = out["speedups"]["bfgs_J"]["ratio"]
+    out["exact_J_at_or_below_bfgs"] = bool(ok)
+    out["meets_target_50x"] = bool(ok and sp is not None and sp >= 50)
     return out
 
 
 def run_solvers(quick: bool = False) -> dict:
-    base = default_model()
-    model = right_leg_scaled(base, WEAK_SCALE)
-    caps = {m: c[1] if quick else c[0] for m, c in CAPS.items()}
-    res = {m: _solve_method(model, m, caps[m], FOOTPRINTS[m]) for m in ("exact", "limited-memory", "bfgs")}
-    cmp = _compare(res)
+    model = right_leg_scaled(default_model(), WEAK_SCALE)
+    caps = {m: v[4] if quick else v[3] for m, v in METHODS.items()}
+    res = {m: _solve_method(model, m, caps[m]) for m in METHODS}
+    comparisons = {
+        # One objective for the three: the paper's J (eq. 9) from the capture.
+        "same_objective": _compare(res, "exact", ("limited-memory", "bfgs")),
+        # The product's conversion against the paper's method, both judged by J.
+        "product": _compare(res, "exact-tracking", ("bfgs",)),
+    }
     for r in res.values():          # not data: the iterates and the drift measure
         del r["_history"], r["_drift"]
-    return {"objective": "paper", "footprints": FOOTPRINTS, "within": WITHIN, "J_floor_scaled": J_FLOOR,
-            "kinematic_tol": KINEMATIC_TOL, "right_leg_scale": WEAK_SCALE, "time_caps_s": caps,
-            "methods": res, "comparison": cmp}
+    return {"within": WITHIN, "J_floor_scaled": J_FLOOR, "kinematic_tol": KINEMATIC_TOL,
+            "right_leg_scale": WEAK_SCALE, "time_caps_s": caps, "methods": res, "comparisons": comparisons}
 
 
 def _fmt_ratio(val, rel):
@@ -370,37 +389,39 @@ def _fmt_ratio(val, rel):
 
 def report_solvers(r: dict) -> str:
     labels = {"exact": "IPOPT exact Hessian", "limited-memory": "IPOPT limited-memory",
-              "bfgs": "BFGS (paper)"}
-    cols = ["method", "footprints", "cap s", "build+post s", "solve s", "wall s", "iter", "status", "J [SI]",
-            "J scaled", "τ_ext rms", "foot drift mm", "t→best J s", "(feet anywhere)"]
-    meth, c = r["methods"], r["comparison"]
+              "bfgs": "BFGS (paper)", "exact-tracking": "IPOPT exact, tracking objective"}
+    cols = ["method", "objective", "footprints", "cap s", "build+post s", "solve s", "wall s", "iter", "status",
+            "J [SI]", "J scaled", "τ_ext rms", "tracking °", "foot drift mm"]
+    meth = r["methods"]
     any_m = next(iter(meth.values()))
-    rows = [[labels[k], m["footprints"], m["time_cap_s"], m["other_s"], m["solve_s"], m["wall_s"], m["iterations"],
-             m["status"], m["J"], m["J_scaled"], m["tau_ext_rms"], 1e3 * m["footprint_drift_max_m"], m.get("t_to_J_s"),
-             m.get("t_to_J_feet_anywhere_s")]
-            for k, m in meth.items()]
-    lines = [f"\n[1] Conversion solvers — the paper's problem (J of eq. 9 from the capture) on the front kick "
-             f"with the right-leg muscles ×{r['right_leg_scale']}; N={any_m['n_collocation']}, "
-             f"{any_m['n_variables']} variables",
+    rows = [[labels[k], m["objective"], m["footprints"], m["time_cap_s"], m["other_s"], m["solve_s"], m["wall_s"],
+             m["iterations"], m["status"], m["J"], m["J_scaled"], m["tau_ext_rms"], m["tracking_rms_deg"],
+             1e3 * m["footprint_drift_max_m"]] for k, m in meth.items()]
+    lines = [f"\n[1] Conversion solvers — the front kick with the right-leg muscles ×{r['right_leg_scale']}, "
+             f"from the capture; N={any_m['n_collocation']}, {any_m['n_variables']} variables",
              table(cols, rows),
              "footprints: 'fixed' = constraints (IPOPT), 'penalty' = the footprint penalty alone (BFGS); "
              "build+post = wall − solve; IPOPT solve = initial inverse solve + full solve",
-             f"best J (scaled) = {c['J_best_scaled']:.4g} (among solutions with the feet within "
-             f"{1e3 * r['kinematic_tol']:g} mm of their footprints); 'same J' = within {100 * r['within']:g} % "
-             f"(J ≤ {c['targets']['J']:.4g}; below {r['J_floor_scaled']:g} counts as zero); t→best J counts "
-             f"an iterate only with its feet within {1e3 * r['kinematic_tol']:g} mm of their footprints "
-             f"(all methods alike), '(feet anywhere)' without that condition"]
-    for tag, label in (("bfgs", "BFGS"), ("lbfgs", "L-BFGS")):
-        k = f"speedup_exact_vs_{tag}"
-        lines.append(f"exact vs {label + ':':8} to the best J {_fmt_ratio(c[k + '_J'], c[k + '_J_bound'])};  "
-                     f"to exact's own final J {_fmt_ratio(c[k + '_exact_J'], c[k + '_exact_J_bound'])}")
-    ex, bf = meth["exact"], meth["bfgs"]
-    verdict = "MET" if c["meets_target_50x"] else "NOT MET"
-    if not c["exact_J_at_or_below_bfgs"]:
-        verdict += f" — exact ended at J {ex['J_scaled']:.4g}, BFGS at {bf['J_scaled']:.4g}"
-    lines.append(f"target (exact ≥ 50× faster than BFGS to the same J, at equal or lower J): {verdict}"
-                 + (" (a lower bound: BFGS never got there within its cap)"
-                    if c["speedup_exact_vs_bfgs_J_bound"] == "≥" else ""))
+             f"times to a J count an iterate only with its feet within {1e3 * r['kinematic_tol']:g} mm of their "
+             f"footprints (all methods alike); 'same J' = within {100 * r['within']:g} % of the best "
+             f"(below {r['J_floor_scaled']:g} scaled counts as zero)"]
+    titles = {"same_objective": "one objective for all (the paper's J)",
+              "product": "`ocp convert` as it runs (tracking objective) against the paper's BFGS, judged by J"}
+    for name, c in r["comparisons"].items():
+        ex_key, *others = c["methods"]
+        lines.append(f"-- {titles[name]}: best J (scaled) {c['J_best_scaled']:.4g}, target J ≤ "
+                     f"{c['targets']['J']:.4g}")
+        lines.append(table(["method", "t→best J s", "(feet anywhere)", "t→exact's own J s"],
+                           [[labels[k], c["t_to_s"][k]["J"], c["t_to_s"][k]["J_feet_anywhere"],
+                             c["t_to_s"][k]["exact_J"]] for k in c["methods"]]))
+        for other in others:
+            sp, sp2 = c["speedups"][f"{other}_J"], c["speedups"][f"{other}_exact_J"]
+            lines.append(f"{labels[ex_key]} vs {labels[other]}: to the best J {_fmt_ratio(sp['ratio'], sp['relation'])};"
+                         f"  to its own final J {_fmt_ratio(sp2['ratio'], sp2['relation'])}")
+        verdict = "MET" if c["meets_target_50x"] else "NOT MET"
+        bound = c["speedups"]["bfgs_J"]["relation"] == "≥"
+        lines.append(f"target (≥ 50× faster than BFGS to the same J, at equal or lower J): {verdict}"
+                     + (" — a lower bound: BFGS never got there within its cap" if bound else ""))
     return "\n".join(lines)
 
 

@@ -1,0 +1,64 @@
+"""The benchmark harness's own logic (make bench is not run in CI): how
+speed-ups to "the same J" are computed, including the lower bound when the
+baseline never gets there and the rule that an iterate counts only with its
+feet on their footprints."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from bench import fit_exponent, table
+from bench.bench_conversion import KINEMATIC_TOL, _compare, time_to
+
+
+def _method(history, J_final, solve_s, drift_at=None):
+    """A result as _solve_method makes it; rows (t, f, J, x) where x is the
+    row index, and ``drift_at`` maps row index → foot drift (default 0)."""
+    rows = [(t, J, J, i) for i, (t, J) in enumerate(history)]
+    drift = (lambda x: (drift_at or {}).get(x, 0.0))
+    return {"J_scaled": J_final, "solve_s": solve_s, "footprint_drift_max_m": 0.0,
+            "_history": rows, "_drift": drift}
+
+
+def test_speedup_to_the_same_J():
+    res = {"exact": _method([(1.0, 1e-6), (2.0, 1e-9)], 1e-9, 2.0),
+           "bfgs": _method([(10.0, 1e-6), (100.0, 1.005e-9)], 1.005e-9, 300.0)}
+    c = _compare(res, "exact", ("bfgs",))
+    assert c["J_best_scaled"] == 1e-9
+    assert c["speedups"]["bfgs_J"] == {"ratio": pytest.approx(50.0), "relation": "="}
+    assert c["meets_target_50x"] is True
+
+
+def test_a_baseline_that_never_gets_there_gives_a_lower_bound():
+    res = {"exact": _method([(1.0, 1e-6), (4.0, 1e-9)], 1e-9, 4.0),
+           "bfgs": _method([(10.0, 1e-6), (290.0, 1e-8)], 1e-8, 300.0)}
+    c = _compare(res, "exact", ("bfgs",))
+    assert c["speedups"]["bfgs_J"] == {"ratio": pytest.approx(75.0), "relation": "≥"}
+    assert c["t_to_s"]["bfgs"]["J"] is None
+
+
+def test_an_iterate_with_the_feet_off_their_footprints_does_not_count():
+    # BFGS touches the target J at t = 20 with a foot 1 mm off, then at t = 150 on it.
+    res = {"exact": _method([(1.0, 1e-6), (3.0, 1e-9)], 1e-9, 3.0),
+           "bfgs": _method([(20.0, 1e-9), (150.0, 1e-9)], 1e-9, 300.0, drift_at={0: 1e-3})}
+    c = _compare(res, "exact", ("bfgs",))
+    assert c["t_to_s"]["bfgs"]["J"] == 150.0
+    assert c["t_to_s"]["bfgs"]["J_feet_anywhere"] == 20.0
+    assert c["speedups"]["bfgs_J"]["ratio"] == pytest.approx(50.0)
+    assert 1e-3 > KINEMATIC_TOL
+
+
+def test_the_exact_method_slower_is_reported_as_a_ratio_below_one():
+    res = {"exact": _method([(10.0, 1e-9)], 1e-9, 10.0), "bfgs": _method([(5.0, 1e-9)], 1e-9, 5.0)}
+    c = _compare(res, "exact", ("bfgs",))
+    assert c["speedups"]["bfgs_J"]["ratio"] == pytest.approx(0.5) and c["meets_target_50x"] is False
+
+
+def test_time_to_and_helpers():
+    rows = [(0.5, 3.0, 2.0), (1.5, 1.0, 0.5)]
+    assert time_to(rows, 1.0, 1) == 1.5 and time_to(rows, 2.0, 2) == 0.5 and time_to(rows, 0.1, 2) is None
+    n = np.array([25, 50, 100, 200])
+    assert fit_exponent(n, 0.01 * n) == pytest.approx(1.0)
+    assert fit_exponent(n, 1e-4 * n ** 2) == pytest.approx(2.0)
+    text = table(["a", "b"], [[1.23456, None], [True, 1e-7]])
+    assert "1.235" in text and "—" in text and "yes" in text and "1.000e-07" in text

@@ -9,6 +9,9 @@ SRC is markers (.trc, .c3d) or a skeleton motion (.bvh, or .amc with
 lengths; markers: from a --static trial, otherwise used as given), the
 coordinates are found by whole-clip inverse kinematics and written as an
 OpenSim motion (.mot, angles in degrees).  --model-out saves the sized model.
+--json prints one summary line: frames, marker RMS/max (m), the sizing used and
+its scale factors, whether the IK converged, and the RMS/max error and frame
+count of every mapped point (``per_target``).
 """
 from __future__ import annotations
 
@@ -83,7 +86,11 @@ def _import(args: argparse.Namespace) -> int:
                "marker_max_m": report["marker_max_m"],
                "worst_frame_rms_m": report["worst_frame_rms_m"], "output": str(out),
                "mapping": report["mapping"], "up": report["up"],
-               "scale_factors": report["scale_factors"], "total_mass_kg": report["total_mass_kg"]}
+               "scale_factors": report["scale_factors"], "total_mass_kg": report["total_mass_kg"],
+               "scaling": report["scaling"], "converged": report["converged"],
+               # A point never measured in the window has no error: null, not NaN.
+               "per_target": {k: {f: (None if isinstance(v, float) and v != v else v) for f, v in e.items()}
+                              for k, e in report["per_target"].items()}}
     if model_out is not None:
         summary["model_output"] = str(model_out)
     if args.json:

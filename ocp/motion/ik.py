@@ -596,8 +596,11 @@ class InverseKinematics:
             per[t.name] = TargetError(float(np.sqrt(np.mean(e ** 2))) if e.size else math.nan,
                                       float(e.max()) if e.size else math.nan, int(e.size))
         all_e = err[valid]
-        with np.errstate(invalid="ignore"):
-            frame_rms = np.sqrt(np.nanmean(np.where(valid, err ** 2, np.nan), axis=1))
+        # Frames where no target was measured have no RMS (NaN), silently.
+        counts = valid.sum(axis=1)
+        sq = np.where(valid, err, 0.0) ** 2
+        frame_rms = np.full(n, np.nan)
+        frame_rms[counts > 0] = np.sqrt(sq[counts > 0].sum(axis=1) / counts[counts > 0])
         report = IKReport(n, float(np.sqrt(np.mean(all_e ** 2))) if all_e.size else math.nan,
                           float(all_e.max()) if all_e.size else math.nan,
                           float(np.nanmax(frame_rms)) if np.isfinite(frame_rms).any() else math.nan,

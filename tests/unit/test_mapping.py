@@ -27,10 +27,12 @@ def model():
 
 
 def test_packaged_mappings_load():
-    assert packaged_mappings() == ("bandai_bvh", "cmu_asf", "generic_bvh", "opensim_subject01")
+    assert packaged_mappings() == ("bandai_bvh", "cmu_asf", "generic_bvh", "opensim_subject01",
+                                   "plug_in_gait_c3d")
     counts = {n: (load_mapping(n).kind, len(load_mapping(n).targets)) for n in packaged_mappings()}
     assert counts == {"bandai_bvh": ("skeleton", 14), "cmu_asf": ("skeleton", 17),
-                      "generic_bvh": ("skeleton", 15), "opensim_subject01": ("markers", 39)}
+                      "generic_bvh": ("skeleton", 15), "opensim_subject01": ("markers", 39),
+                      "plug_in_gait_c3d": ("markers", 28)}
     sub = load_mapping("opensim_subject01")
     weights = {t.source[0]: t.weight for t in sub.targets}
     assert (weights["R.ASIS"], weights["Top.Head"], weights["R.Thigh.Rear"]) == (10, 0.1, 1)

@@ -41,15 +41,12 @@ def _inverse(args) -> int:
                        source=args.motion)
     else:
         table = read_sto(args.motion)
-    if args.contacts and args.external_loads:
-        raise OcpError("measured ground reactions (--external-loads) and contact phases "
-                       "(--contacts) cannot be used together", source=args.contacts)
+    if (contacts or args.contacts) and args.external_loads:
+        given = args.contacts or f"the built-in motion '{args.motion}'"
+        raise OcpError(f"measured ground reactions and contact phases (from {given}) cannot be used "
+                       "together", source=args.external_loads)
     if args.contacts:
         contacts = ()       # the file's phases replace a built-in motion's own
-    if contacts and args.external_loads:
-        raise OcpError("a built-in motion is checked with its own contact phases; measured ground "
-                       "reactions (--external-loads) and contact phases cannot be used together",
-                       source=args.external_loads)
     loads = read_external_loads(args.external_loads) if args.external_loads else None
     if args.points is not None and args.points < 2:
         raise OcpError("--points must be at least 2")

@@ -191,7 +191,7 @@ class BfgsSolver:
 
         status, iterations = "unknown", [0]
 
-        def count(_):
+        def count(_):           # also when the time cap stops it mid-run
             iterations[0] += 1
 
         try:
@@ -202,7 +202,6 @@ class BfgsSolver:
                 res = minimize(fun_fd, th0, jac=None, method="BFGS", callback=count,
                                options={"maxiter": opts.max_iterations, "gtol": opts.tolerance})
             status = "Solve_Succeeded" if res.success else f"BFGS: {res.message}"
-            iterations[0] = int(res.nit)
             converged = bool(res.success)
         except _TimeUp:
             status, converged = "Maximum_WallTime_Exceeded", False

@@ -20,7 +20,7 @@ from ..errors import OcpError, SolveError
 from ..io import atomic_write_text, check_output_dir, prepare_output_dir
 from ..model.types import Model
 from ..motion.bspline import fit_trajectory
-from ..motion.contacts import ContactPhase
+from ..motion.contacts import ContactPhase, DetectedPhase
 from ..motion.table import CoordinateTable
 from .options import ConversionOptions, MuscleOptions, TranscriptionOptions
 from .problem import ConversionProblem
@@ -130,10 +130,7 @@ def run_inverse(model: Model, table: CoordinateTable, *, out, external_loads=Non
                        "phases, not both", source=str(table.source))
     times, q, notes = model_coordinates(table, model, t0=t0, t1=t1, fill_missing=fill_missing)
     if contact_file is not None:
-        from ..motion.contact_file import contact_phases_from_file
-        detected = contact_phases_from_file(contact_file, model, times, q)
-        contacts = phases_from_detected(detected, float(times[0]), float(times[-1] - times[0]))
-        notes.append(f"{len(contacts)} contact phases from {contact_file}")
+        contacts = _phases_from_file(contact_file, model, times, q, notes)
     else:
         contacts = _window_phases(contacts, float(table.time[0]), float(table.time[-1]),
                                   float(times[0]), float(times[-1]))
@@ -187,13 +184,8 @@ def _window_phases(phases, a: float, b: float, w0: float, w1: float) -> tuple[Co
     """Phases normalised over [a, b], renormalised over the window [w0, w1]."""
     if not phases or (w0, w1) == (a, b):
         return tuple(phases)
-    out = []
-    for p in phases:
-        lo = max(0.0, (a + p.start * (b - a) - w0) / (w1 - w0))
-        hi = min(1.0, (a + p.end * (b - a) - w0) / (w1 - w0))
-        if hi > lo:
-            out.append(ContactPhase(p.point, lo, hi, p.footprint))
-    return tuple(out)
+    timed = (DetectedPhase(p.point, a + p.start * (b - a), a + p.end * (b - a), p.footprint) for p in phases)
+    return phases_from_detected(timed, w0, w1 - w0)
 
 
 def load_capture(model: Model, motion: str, *, t0=None, t1=None, contact_file=None):

@@ -467,6 +467,44 @@ def _support_residuals(gait: _Gait, zmp, FP, active: list[list[int]], fp_values:
     return out
 
 
+def _contact_residuals(P, FP, names, phases, times, weight: float) -> list:
+    """Each contact point sits, in the frames of a phase that covers it, on
+    that phase's footprint (x, z unknown: the columns of FP; y = 0), and
+    stays above the ground in the other frames.  P: (3·points × frames)."""
+    nc, n = len(names), len(times)
+    mask = np.zeros((nc, n))
+    sel = np.zeros((nc * n, len(phases)))
+    for k, (p, t0, t1) in enumerate(phases):
+        i = names.index(p)
+        on = np.flatnonzero((times >= t0 - 1e-9) & (times <= t1 + 1e-9))
+        mask[i, on] = 1.0
+        sel[on * nc + i, k] = 1.0
+    Px, Py, Pz = P[0::3, :], P[1::3, :], P[2::3, :]
+    Tx = ca.reshape(ca.mtimes(ca.DM(sel), FP[0, :].T), nc, n)
+    Tz = ca.reshape(ca.mtimes(ca.DM(sel), FP[1, :].T), nc, n)
+    on_idx = np.flatnonzero(mask.ravel(order="F"))
+    off_idx = np.flatnonzero(mask.ravel(order="F") == 0)
+    w = np.sqrt(weight)
+    return [w * ca.vec(Px - Tx)[on_idx], w * ca.vec(Py)[on_idx], w * ca.vec(Pz - Tz)[on_idx],
+            w * ca.fmin(ca.vec(Py)[off_idx], 0.0)]
+
+
+def _coefficient_bounds(model: Model, coordinates, nb: int, n_x: int) -> tuple[np.ndarray, np.ndarray]:
+    """Joint ranges on the spline coefficients (the first nb·nq unknowns; a
+    B-spline lies in the hull of its coefficients); the rest unbounded."""
+    lbx, ubx = np.full(n_x, -np.inf), np.full(n_x, np.inf)
+    for i, c in enumerate(coordinates):
+        lbx[i * nb:(i + 1) * nb], ubx[i * nb:(i + 1) * nb] = model.coordinate(c).range
+    return lbx, ubx
+
+
+def _first_footprints(positions: np.ndarray, names, phases, times) -> list[float]:
+    """Initial footprints (x, z per phase): where each point is at its phase's
+    start in the keyframed motion (positions: 3·points × frames)."""
+    return [positions[3 * names.index(p) + a, int(np.argmin(np.abs(times - t0)))]
+            for p, t0, t1 in phases for a in (0, 2)]
+
+
 @lru_cache(maxsize=8)
 def _make(name: str, model: Model) -> BuiltinMotion:
     recipe = RECIPES[name]
@@ -499,25 +537,8 @@ def _make(name: str, model: Model) -> BuiltinMotion:
     # Residuals of one nonlinear least-squares problem (Gauss–Newton friendly).
     res = [ca.vec(ca.repmat(ca.sqrt(ca.DM(weight) / n), 1, n) * (Q - target.T)),
            ca.vec(Qdd) * np.sqrt(recipe.smoothing / n)]
-    # Footprint targets: point k of frame j sits on the footprint of the phase
-    # that covers it (x, z unknown, y = 0).
-    nc = len(names)
-    mask = np.zeros((nc, n))
-    sel = np.zeros((nc * n, len(phases)))
-    for k, (p, t0, t1) in enumerate(phases):
-        i = names.index(p)
-        on = np.flatnonzero((times >= t0 - 1e-9) & (times <= t1 + 1e-9))
-        mask[i, on] = 1.0
-        sel[on * nc + i, k] = 1.0
-    Px, Py, Pz = P[0::3, :], P[1::3, :], P[2::3, :]
-    Tx = ca.reshape(ca.mtimes(ca.DM(sel), FP[0, :].T), nc, n)
-    Tz = ca.reshape(ca.mtimes(ca.DM(sel), FP[1, :].T), nc, n)
-    on_idx = np.flatnonzero(mask.ravel(order="F"))
-    w_fp = np.sqrt(1e3)
-    res += [w_fp * ca.vec(Px - Tx)[on_idx], w_fp * ca.vec(Py)[on_idx], w_fp * ca.vec(Pz - Tz)[on_idx]]
-    # Points off the ground stay above it.
-    off_idx = np.flatnonzero(mask.ravel(order="F") == 0)
-    res.append(w_fp * ca.fmin(ca.vec(Py)[off_idx], 0.0))
+    res += _contact_residuals(P, FP, names, phases, times, 1e3)
+    Px, Pz = P[0::3, :], P[2::3, :]
     if recipe.balance:
         # Static balance: the COM over the stance foot while the other is up,
         # moving there (and back) smoothly over BALANCE_RAMP_S of double support.
@@ -544,21 +565,10 @@ def _make(name: str, model: Model) -> BuiltinMotion:
             res.append(3.0 * (COM[axis, :] - goal).T)
             res.append(3.0 * (zmp[axis, :] - goal[0, sub]).T)
     r = ca.vertcat(*res)
-    lbx = np.full(x.numel(), -np.inf)
-    ubx = np.full(x.numel(), np.inf)
-    for i, c in enumerate(sk.coordinates):
-        lo, hi = model.coordinate(c).range
-        lbx[i * nb:(i + 1) * nb], ubx[i * nb:(i + 1) * nb] = lo, hi
+    lbx, ubx = _coefficient_bounds(model, sk.coordinates, nb, x.numel())
     C0 = np.linalg.lstsq(B, target, rcond=None)[0]
-    x0 = np.concatenate([C0.ravel(order="F"), np.zeros(2 * len(phases))])
-    x0_pos = np.asarray(frame(target.T)[0])
-    fp0 = []
-    for p, t0, t1 in phases:
-        i = names.index(p)
-        j = int(np.argmin(np.abs(times - t0)))
-        fp0 += [x0_pos[3 * i, j], x0_pos[3 * i + 2, j]]
-    x0[nq * nb:] = fp0
-    x0 = np.clip(x0, lbx + 1e-9, ubx - 1e-9)
+    fp0 = _first_footprints(np.asarray(frame(target.T)[0]), names, phases, times)
+    x0 = np.clip(np.concatenate([C0.ravel(order="F"), fp0]), lbx + 1e-9, ubx - 1e-9)
     xs, info = solve_least_squares(r, x, x0, lbx, ubx)
     q = B @ xs[:nq * nb].reshape(nb, nq, order="F")
     fps = xs[nq * nb:].reshape(2, len(phases), order="F")
@@ -605,35 +615,13 @@ def _make_gait(name: str, recipe: _Recipe, model: Model, *, support: bool = True
     res = [ca.vec(ca.repmat(ca.sqrt(ca.DM(weight) / n), 1, n) * (Q - goal)),
            ca.vec(Qdd) * np.sqrt(recipe.smoothing / n),
            np.sqrt(gait.stride_weight) * (stride - gait.stride_m)]
-    # Contact points in their phases on their footprints; others above ground.
-    nc = len(names)
-    mask = np.zeros((nc, n))
-    sel = np.zeros((nc * n, n_ph))
-    for k, (p, t0, t1) in enumerate(phases):
-        i = names.index(p)
-        on = np.flatnonzero((times >= t0 - 1e-9) & (times <= t1 + 1e-9))
-        mask[i, on] = 1.0
-        sel[on * nc + i, k] = 1.0
-    Px, Py, Pz = P[0::3, :], P[1::3, :], P[2::3, :]
-    Tx = ca.reshape(ca.mtimes(ca.DM(sel), FP[0, :].T), nc, n)
-    Tz = ca.reshape(ca.mtimes(ca.DM(sel), FP[1, :].T), nc, n)
-    on_idx = np.flatnonzero(mask.ravel(order="F"))
-    off_idx = np.flatnonzero(mask.ravel(order="F") == 0)
-    w_fp = np.sqrt(gait.contact_weight)
-    res += [w_fp * ca.vec(Px - Tx)[on_idx], w_fp * ca.vec(Py)[on_idx], w_fp * ca.vec(Pz - Tz)[on_idx],
-            w_fp * ca.fmin(ca.vec(Py)[off_idx], 0.0)]
+    res += _contact_residuals(P, FP, names, phases, times, gait.contact_weight)
     res += _periodicity_residuals(gait, Cq, basis, nq, i_tx, stride)
     r = ca.vertcat(*res)
-    lbx = np.full(x.numel(), -np.inf)
-    ubx = np.full(x.numel(), np.inf)
-    for i, c in enumerate(sk.coordinates):
-        lo, hi = model.coordinate(c).range
-        lbx[i * nb:(i + 1) * nb], ubx[i * nb:(i + 1) * nb] = lo, hi
+    lbx, ubx = _coefficient_bounds(model, sk.coordinates, nb, x.numel())
     target[:, i_tx] = gait.stride_m * times / T
     C0 = np.linalg.lstsq(B, target, rcond=None)[0]
-    x0_pos = np.asarray(frame(target.T))
-    fp0 = [x0_pos[3 * names.index(p) + a, int(np.argmin(np.abs(times - t0)))]
-           for p, t0, t1 in phases for a in (0, 2)]
+    fp0 = _first_footprints(np.asarray(frame(target.T)), names, phases, times)
     x0 = np.clip(np.concatenate([C0.ravel(order="F"), fp0, [gait.stride_m]]), lbx + 1e-9, ubx - 1e-9)
     xs, info = solve_least_squares(r, x, x0, lbx, ubx)
     if support:

@@ -32,20 +32,27 @@ def double_pendulum(m1=1.5, m2=0.8, l1=0.6, l2=0.5):
                               Coordinate("q2", "j2", "rotational")))
 
 
+FREE_COORDINATES = ("rz", "rx", "ry", "tx", "ty", "tz")
+
+
+def free_joint(name, parent: Offset, child: Offset) -> Joint:
+    """A 6-dof CustomJoint: body-fixed z-x-y rotations, then x, y, z
+    translations, coordinates FREE_COORDINATES."""
+    lin = Linear(1.0, 0.0)
+    rot = (TransformAxis("rotation", axis, (c,), lin) for axis, c in zip(((0, 0, 1), (1, 0, 0), (0, 1, 0)),
+                                                                      FREE_COORDINATES[:3]))
+    tra = (TransformAxis("translation", axis, (c,), lin) for axis, c in zip(((1, 0, 0), (0, 1, 0), (0, 0, 1)),
+                                                                         FREE_COORDINATES[3:]))
+    return Joint(name, "CustomJoint", parent, child, axes=(*rot, *tra), coordinates=FREE_COORDINATES)
+
+
 def spatial_chain():
     """A 3D chain exercising CustomJoint features: a 6-dof floating root with
     offsets and orientations, a 3-axis joint, and a knee-like joint whose
     translations are splines of its angle."""
     lin = Linear(1.0, 0.0)
-    root = Joint("root", "CustomJoint", Offset("ground", (0.1, 0.2, -0.1), (0.1, -0.2, 0.3)),
-                 Offset("pelvis", (0.0, 0.05, 0.0), (0.0, 0.1, 0.0)),
-                 axes=(TransformAxis("rotation", (0, 0, 1), ("rz",), lin),
-                       TransformAxis("rotation", (1, 0, 0), ("rx",), lin),
-                       TransformAxis("rotation", (0, 1, 0), ("ry",), lin),
-                       TransformAxis("translation", (1, 0, 0), ("tx",), lin),
-                       TransformAxis("translation", (0, 1, 0), ("ty",), lin),
-                       TransformAxis("translation", (0, 0, 1), ("tz",), lin)),
-                 coordinates=("rz", "rx", "ry", "tx", "ty", "tz"))
+    root = free_joint("root", Offset("ground", (0.1, 0.2, -0.1), (0.1, -0.2, 0.3)),
+                      Offset("pelvis", (0.0, 0.05, 0.0), (0.0, 0.1, 0.0)))
     hip = Joint("hip", "CustomJoint", Offset("pelvis", (-0.07, -0.06, 0.08), (0.0, 0.0, 0.2)),
                 Offset("thigh"),
                 axes=(TransformAxis("rotation", (0, 0, 1), ("h1",), lin),

@@ -19,7 +19,7 @@ from ocp.model.types import Body, Coordinate, Joint, Model, Offset, TransformAxi
 from ocp.physics.dynamics import Spring, ground_wrench_expr, inverse_dynamics_expr
 from ocp.physics.skeleton import Skeleton
 
-from .models import G, double_pendulum, pendulum, pin, spatial_chain
+from .models import G, double_pendulum, free_joint, pendulum, pin, spatial_chain
 
 TOL = dict(rtol=1e-11, atol=1e-11)
 # Spring length is sqrt(|d|² + 1e-12) in ocp.physics.dynamics.spring_forces (a guard
@@ -164,15 +164,7 @@ def test_double_pendulum_angular_momentum_about_com_by_hand():
 
 
 def _free_body():
-    lin = Linear(1.0, 0.0)
-    root = Joint("free", "CustomJoint", Offset("ground"), Offset("box"),
-                 axes=(TransformAxis("rotation", (0, 0, 1), ("rz",), lin),
-                       TransformAxis("rotation", (1, 0, 0), ("rx",), lin),
-                       TransformAxis("rotation", (0, 1, 0), ("ry",), lin),
-                       TransformAxis("translation", (1, 0, 0), ("tx",), lin),
-                       TransformAxis("translation", (0, 1, 0), ("ty",), lin),
-                       TransformAxis("translation", (0, 0, 1), ("tz",), lin)),
-                 coordinates=("rz", "rx", "ry", "tx", "ty", "tz"))
+    root = free_joint("free", Offset("ground"), Offset("box"))
     box = Body("box", 4.0, (0.1, -0.05, 0.2), (0.3, 0.2, 0.25, 0.02, -0.03, 0.01))
     coords = (*(Coordinate(n, "free", "rotational") for n in ("rz", "rx", "ry")),
               *(Coordinate(n, "free", "translational") for n in ("tx", "ty", "tz")))

@@ -155,41 +155,29 @@ def _one_line_error(capsys, argv, out):
 
 def test_bad_input_is_one_line_and_writes_nothing(tmp_path, capsys):
     mot, _, _ = _synthetic(tmp_path)
-    out = tmp_path / "x.bvh"
-    line = _one_line_error(capsys, ["motion", "export", str(mot), "--model", "default",
-                                    "-o", str(out)], out)
-    assert line == (f"ocp: error: {out}: writing .bvh needs --source, the BVH the motion "
-                    "was imported from")
-    missing = tmp_path / "nothing.mot"
-    out = tmp_path / "x.csv"
-    line = _one_line_error(capsys, ["motion", "export", str(missing), "--model", "default",
-                                    "-o", str(out)], out)
-    assert line == f"ocp: error: {missing}: file not found"
-    out = tmp_path / "x.fbx"
-    line = _one_line_error(capsys, ["motion", "export", str(mot), "--model", "default",
-                                    "-o", str(out)], out)
-    assert line == (f"ocp: error: {out}: unknown output type '.fbx'; give .bvh, .csv "
-                    "or .mot")
-    # writing back onto ASF/AMC is not supported (checked before anything is read)
-    out = tmp_path / "x.bvh"
-    amc = tmp_path / "kick.amc"
-    line = _one_line_error(capsys, ["motion", "export", str(mot), "--model", "default",
-                                    "--source", str(amc), "--skeleton", str(tmp_path / "s.asf"),
-                                    "-o", str(out)], out)
-    assert line.startswith(f"ocp: error: {amc}: writing back onto an ASF/AMC skeleton is not "
-                           "supported")
-    # BVH-only options with another output, and a motion the model does not fit
-    out = tmp_path / "x.csv"
-    line = _one_line_error(capsys, ["motion", "export", str(mot), "--model", "default",
-                                    "--source", str(tmp_path / "s.bvh"), "-o", str(out)], out)
-    assert line == f"ocp: error: {out}: --source is only for .bvh output"
-    alien = tmp_path / "alien.mot"
+    missing, amc, alien = tmp_path / "nothing.mot", tmp_path / "kick.amc", tmp_path / "alien.mot"
     write_sto(alien, CoordinateTable([0.0, 0.1], ("elbow_flex",), [[1.0], [2.0]],
                                      in_degrees=True))
-    line = _one_line_error(capsys, ["motion", "export", str(alien), "--model", "default",
-                                    "-o", str(out)], out)
-    assert line.startswith(f"ocp: error: {alien}: columns the model '3DGaitModel2392' lacks: "
-                           "elbow_flex")
+    bvh, csv, fbx = (tmp_path / f"x.{ext}" for ext in ("bvh", "csv", "fbx"))
+    # (motion, extra arguments, output, the line expected — whole, or its start when it ends in …)
+    cases = [
+        (mot, [], bvh, f"ocp: error: {bvh}: writing .bvh needs --source, the BVH the motion was imported from"),
+        (missing, [], csv, f"ocp: error: {missing}: file not found"),
+        (mot, [], fbx, f"ocp: error: {fbx}: unknown output type '.fbx'; give .bvh, .csv or .mot"),
+        # writing back onto ASF/AMC is not supported (checked before anything is read)
+        (mot, ["--source", amc, "--skeleton", tmp_path / "s.asf"], bvh,
+         f"ocp: error: {amc}: writing back onto an ASF/AMC skeleton is not supported…"),
+        # BVH-only options with another output, and a motion the model does not fit
+        (mot, ["--source", tmp_path / "s.bvh"], csv, f"ocp: error: {csv}: --source is only for .bvh output"),
+        (alien, [], csv, f"ocp: error: {alien}: columns the model '3DGaitModel2392' lacks: elbow_flex…"),
+    ]
+    for motion, extra, out, expected in cases:
+        argv = ["motion", "export", str(motion), "--model", "default", *map(str, extra), "-o", str(out)]
+        line = _one_line_error(capsys, argv, out)
+        if expected.endswith("…"):
+            assert line.startswith(expected[:-1]), (line, expected)
+        else:
+            assert line == expected, (line, expected)
 
 
 def test_existing_output_refused_without_overwrite(tmp_path, capsys):

@@ -7,7 +7,8 @@ collocation point, one bounded least-squares problem covers both terms:
 
     min_z ‖(r0(θ) − M(θ) z) / σ‖²,   z = (activations ∈ [0,1], actuator
     controls within their limits, ground reactions as non-negative
-    combinations of the friction-pyramid edges)
+    combinations of the friction pyramid's corner edges —
+    ocp.convert.closing_forces)
 
 whose residual on the root coordinates is s and elsewhere τ_ext, exactly as
 in the NLP — the same J on the same data.  Because the constraints on z do
@@ -28,11 +29,11 @@ from dataclasses import replace
 
 import casadi as ca
 import numpy as np
-from scipy.optimize import lsq_linear, minimize
+from scipy.optimize import minimize
 
+from .closing_forces import ClosingForces
 from .solution import Solution
 from .transcription import FOOTPRINT_UNIT_M, BSplineCollocation
-
 
 
 class _TimeUp(Exception):
@@ -42,34 +43,13 @@ class _TimeUp(Exception):
 class BfgsSolver:
     def __init__(self, tr: BSplineCollocation):
         self.tr = tr
-        L = tr.layout
-        self.nz_a, self.nz_u = L.nm, L.na
-        mu = tr.problem.options.contact.friction
-        # Pyramid edges: lam = E @ beta with beta >= 0.
-        edges = np.array([[mu, 1, 0], [-mu, 1, 0], [0, 1, mu], [0, 1, -mu]]).T  # 3 x 4
-        self.edges = edges
+        self.forces = ClosingForces(tr)
         self._build()
 
     def _build(self):
         tr = self.tr
         L = tr.layout
-        ph = tr.physics.function
-        q, qd, qdd = (ca.SX.sym(n, L.nq) for n in ("q", "qd", "qdd"))
-        z_a = ca.SX.sym("a", L.nm)
-        z_u = ca.SX.sym("u", L.na)
-        beta = ca.SX.sym("beta", 4 * L.nc)
-        lam = ca.vertcat(*[ca.mtimes(ca.DM(self.edges), beta[4 * k:4 * k + 4]) for k in range(L.nc)]) \
-            if L.nc else ca.SX.zeros(0, 1)
-        scale = ca.SX.sym("scale", L.nm)
-        ext = ca.SX.sym("ext", 9 * tr.physics.ne)
-        sigma = ca.DM(tr.tau_scale)
-        res, _, cpos = ph(q, qd, qdd, z_a, z_u, ca.DM.zeros(L.nq), lam * tr.weight, ext, scale)
-        rho = res / sigma
-        z = ca.vertcat(z_a, z_u, beta)
-        r0 = ca.substitute(rho, z, ca.DM.zeros(z.numel()))
-        M = -ca.jacobian(rho, z)
-        self.nz = z.numel()
-        self.qp_data = ca.Function("qp_data", [q, qd, qdd, scale, ext], [r0, M, cpos]).map(tr.N)
+        cf = self.forces
         # J(θ, z*) and its gradient in θ.
         C = ca.MX.sym("C", L.n_coef, L.nq)
         lo, hi = tr.problem.options.transcription.duration_bounds
@@ -79,7 +59,7 @@ class BfgsSolver:
         phi = ca.MX.sym("phi", 1 if self.free_duration else 0)
         Tf = lo + (hi - lo) * (1 + ca.tanh(phi)) / 2 if self.free_duration else ca.MX(lo)
         self.duration_factor = ca.Function("Tf", [phi], [Tf])
-        Z = ca.MX.sym("Z", self.nz, tr.N)
+        Z = ca.MX.sym("Z", cf.nz, tr.N)
         P_scale = ca.MX.sym("scale", L.nm)
         P_ext = ca.MX.sym("ext", 9 * tr.physics.ne, tr.N)
         T = tr.T_capture * Tf
@@ -87,8 +67,7 @@ class BfgsSolver:
         Q = ca.mtimes(C.T, B0.T)
         Qd = ca.mtimes(C.T, B1.T) / T
         Qdd = ca.mtimes(C.T, B2.T) / T**2
-        rho_fn = ca.Function("rho", [q, qd, qdd, z, scale, ext], [rho, cpos]).map(tr.N)
-        R, CP = rho_fn(Q, Qd, Qdd, Z, ca.repmat(P_scale, 1, tr.N), P_ext)
+        R, CP = cf.residual.map(tr.N)(Q, Qd, Qdd, Z, ca.repmat(P_scale, 1, tr.N), P_ext)
         w = ca.DM(tr.w).T
         J = Tf * ca.mtimes(w, ca.sum1(R ** 2).T)
         # The NLP's own regularisers, so both methods minimise one objective:
@@ -96,7 +75,7 @@ class BfgsSolver:
         # Unconstrained, BFGS holds footprints by the penalty alone, whatever
         # contact.footprints says: the penalty keeps its "penalty" weight.
         opts = tr.problem.options
-        reg_contact, reg_fp = replace(opts, contact=replace(opts.contact, footprints="penalty")).regulariser_scales
+        _, reg_fp = replace(opts, contact=replace(opts.contact, footprints="penalty")).regulariser_scales
         pen = 0
         idx, target, wts = [], [], []
         for j in range(tr.N):
@@ -109,51 +88,19 @@ class BfgsSolver:
             d = ca.vec(CP)[idx] - ca.DM(target)
             pen = (reg_fp * tr.problem.options.weights.footprint / FOOTPRINT_UNIT_M ** 2
                    * ca.dot(ca.DM(wts), d ** 2))
-        self.contact_weight = reg_contact * tr.problem.options.weights.contact / max(L.nc, 1)
-        self.edge_block = np.kron(np.eye(L.nc), self.edges)          # λ̃ = E β, (3nc × 4nc)
         first = L.nm + L.na
-        lam_all = ca.mtimes(ca.DM(self.edge_block), Z[first:, :]) if L.nc else ca.MX(0, tr.N)
-        reg = self.contact_weight * ca.mtimes(w, ca.sum1(lam_all ** 2).T) if L.nc else 0
+        lam_all = ca.mtimes(ca.DM(cf.edge_block), Z[first:, :]) if L.nc else ca.MX(0, tr.N)
+        reg = cf.contact_weight * ca.mtimes(w, ca.sum1(lam_all ** 2).T) if L.nc else 0
         theta = ca.vertcat(ca.vec(C), phi)
         total = J + reg + pen
         self.objective = ca.Function("J", [theta, Z, P_scale, P_ext], [total, ca.gradient(total, theta), J, pen])
         self.kinematics = ca.Function("kin", [theta], [Q, Qd, Qdd])
 
     def _inner(self, theta, scale, ext):
-        """Per-point bounded least squares; returns Z* (nz × N)."""
-        tr = self.tr
+        """The per-point bounded least squares at θ; returns Z* (nz × N)."""
         Q, Qd, Qdd = self.kinematics(theta)
-        r0, M, _ = self.qp_data(Q, Qd, Qdd, np.repeat(scale[:, None], tr.N, 1), ext)
-        r0 = np.asarray(r0)
-        M = np.asarray(M)
-        lo = np.concatenate([np.zeros(self.nz_a),
-                             [a.min_control for a in tr.model.actuators],
-                             np.zeros(self.nz - self.nz_a - self.nz_u)])
-        hi = np.concatenate([np.ones(self.nz_a),
-                             [a.max_control for a in tr.model.actuators],
-                             np.full(self.nz - self.nz_a - self.nz_u, np.inf)])
-        Z = np.zeros((self.nz, tr.N))
-        first = self.nz_a + self.nz_u
-        n_c = tr.layout.n_coef * tr.layout.nq
-        # min Tf‖ρ‖² + c‖λ̃‖²  ≡  min ‖ρ‖² + (c/Tf)‖E β‖²: the regulariser as extra rows.
-        reg_rows = np.sqrt(self.contact_weight / float(self.duration_factor(theta[n_c:]))) * self.edge_block
-        for j in range(tr.N):
-            Mj = M[:, j * self.nz:(j + 1) * self.nz]
-            # Ground reaction only at contact points on the ground.
-            cols = np.concatenate([np.arange(first)] + [first + 4 * k + np.arange(4)
-                                                       for k in np.flatnonzero(tr.active[j])])
-            cols = cols.astype(int)
-            if cols.size:
-                A = Mj[:, cols]
-                b = r0[:, j]
-                if tr.layout.nc:
-                    R = np.zeros((reg_rows.shape[0], cols.size))
-                    on = cols >= first
-                    R[:, on] = reg_rows[:, cols[on] - first]
-                    A = np.vstack([A, R])
-                    b = np.concatenate([b, np.zeros(reg_rows.shape[0])])
-                Z[cols, j] = lsq_linear(A, b, bounds=(lo[cols], hi[cols]), method="bvls").x
-        return Z
+        n_c = self.tr.layout.n_coef * self.tr.layout.nq
+        return self.forces.solve(Q, Qd, Qdd, scale, ext, float(self.duration_factor(theta[n_c:])))[0]
 
     def solve(self, *, scale=None, ext=None, theta0=None, time_cap_s: float | None = None,
               gradient: str | None = None) -> Solution:
@@ -209,7 +156,7 @@ class BfgsSolver:
         theta = best["theta"]
         Z = best.get("Z", self._inner(theta, sc, ex))
         p = tr.parameters(sc, ext)
-        x = self._to_nlp_x(theta, Z, p)
+        x = self._to_nlp_x(theta, Z, sc, ex)
         from .ipopt import build_solution
         stats = {"solve_wall_s": wall, "function_evaluations": best["evals"],
                  "footprint_penalty": best.get("pen", float("nan")), "J_history": best["history"],
@@ -217,21 +164,13 @@ class BfgsSolver:
         return build_solution(tr, x, p, solver="bfgs", status=status,
                               converged=converged, iterations=iterations[0], stats=stats, mode="convert")
 
-    def _to_nlp_x(self, theta, Z, p) -> np.ndarray:
+    def _to_nlp_x(self, theta, Z, scale, ext) -> np.ndarray:
         """Express (θ, z*) as an NLP point so both methods report alike."""
         tr = self.tr
         L = tr.layout
         n_c = L.n_coef * L.nq
         C = theta[:n_c].reshape((L.n_coef, L.nq), order="F")
         Tf = float(self.duration_factor(theta[n_c:]))
-        a = Z[:self.nz_a]
-        u = Z[self.nz_a:self.nz_a + self.nz_u]
-        beta = Z[self.nz_a + self.nz_u:]
-        lam = np.zeros((3 * L.nc, tr.N))
-        for k in range(L.nc):
-            lam[3 * k:3 * k + 3] = self.edges @ beta[4 * k:4 * k + 4]
-        x = L.join({"C": C, "T": Tf, "a": a, "u": u, "lam": lam})
-        # τ_ext is what the residual leaves: evaluate it through the NLP terms.
-        res = np.asarray(tr.nlp["terms"](x, p)[5])
-        e = res / tr.tau_scale[:, None]
-        return L.join({"C": C, "T": Tf, "a": a, "u": u, "e": e, "lam": lam})
+        Q, Qd, Qdd = self.kinematics(theta)
+        r0, M = (np.asarray(v) for v in self.forces.data(Q, Qd, Qdd, np.repeat(scale[:, None], tr.N, 1), ext))
+        return self.forces.nlp_point(C, Tf, Z, r0, M)

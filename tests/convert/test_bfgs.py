@@ -109,7 +109,7 @@ def test_envelope_gradient_equals_finite_differences(chain):
 
     Z = b._inner(theta, scale, ext)
     # Premise: the inner problems have bounds both active and inactive.
-    at_bound = np.isclose(Z[:b.nz_a + b.nz_u], 0.0) | np.isclose(np.abs(Z[:b.nz_a + b.nz_u]), 1.0)
+    at_bound = np.isclose(Z[:b.forces.nm + b.forces.na], 0.0) | np.isclose(np.abs(Z[:b.forces.nm + b.forces.na]), 1.0)
     assert at_bound.any() and (~at_bound).any()
     grad = np.asarray(b.objective(theta, Z, scale, ext)[1]).ravel()
     h = 1e-5
@@ -190,5 +190,5 @@ def test_bfgs_minimises_the_nlp_paper_objective_exactly():
         Z = solver._inner(theta, sc, ext)
         total = float(solver.objective(theta, Z, sc, ext)[0])
         p = tr.parameters(sc, ext)
-        x = solver._to_nlp_x(theta, Z, p)
+        x = solver._to_nlp_x(theta, Z, sc, ext)
         assert float(tr.objective_function(x, p)) == pytest.approx(total, rel=1e-9, abs=1e-14)

@@ -1,0 +1,50 @@
+"""The per-point least squares for the forces of a given motion: the BFGS
+method's inner problem, and the inverse-mode optimum."""
+import numpy as np
+import pytest
+
+from ocp.convert.closing_forces import ClosingForces, pyramid_edges
+from ocp.convert.ipopt import IpoptSolver
+
+from ..analytic.test_nlp_derivatives import small_problem
+
+
+def test_pyramid_corner_edges_span_exactly_the_friction_rows():
+    from scipy.optimize import nnls
+    mu = 0.8
+    E = pyramid_edges(mu)
+    # Every edge lies on two faces, |λx| = μλy and |λz| = μλy ...
+    assert np.allclose(np.abs(E[0]), mu * E[1]) and np.allclose(np.abs(E[2]), mu * E[1])
+    # ... so the cone they span is the whole pyramid: its corners and a point
+    # inside are non-negative combinations, a point outside is not.
+    for lam, inside in (([mu, 1.0, -mu], True), ([0.5 * mu, 1.0, -0.9 * mu], True),
+                        ([1.1 * mu, 1.0, 0.0], False)):
+        _, residual = nnls(E, np.array(lam))
+        assert (residual < 1e-12) == inside, lam
+
+
+@pytest.mark.parametrize("objective", ["tracking", "paper"])
+def test_closing_forces_are_the_inverse_mode_optimum(objective):
+    """With the motion held at the capture, the NLP is a convex QP in the
+    forces, separable by point; the bounded least squares of every point
+    must reach IPOPT's optimum of that QP (and never go below it)."""
+    tr = small_problem("fixed", objective)
+    x = ClosingForces(tr).capture_point()
+    p = tr.parameters()
+    f_ls = float(tr.objective_function(x, p))
+    lbx, ubx = tr.bounds(fix_motion=True)
+    assert np.all(x >= lbx - 1e-12) and np.all(x <= ubx + 1e-12)
+    n_dyn = tr.nlp["n_pointwise_rows"]
+    g = np.asarray(tr.nlp["terms"](x, p)[5]) / tr.tau_scale[:, None]
+    assert np.abs(g).max() < 1e-10                  # τ_ext closes the dynamics
+    rows = np.asarray(_constraints(tr, x, p))[n_dyn + tr.n_footprint_rows:]
+    assert rows.min() >= -1e-12                      # inside the friction pyramid
+    ipopt = IpoptSolver(tr).solve(fix_motion=True)
+    assert ipopt.converged
+    f_ip = float(ipopt.objective["total"])
+    assert f_ls == pytest.approx(f_ip, rel=1e-5, abs=1e-12)
+
+
+def _constraints(tr, x, p):
+    import casadi as ca
+    return ca.Function("g", [tr.nlp["x"], tr.nlp["p"]], [tr.nlp["g"]])(x, p)

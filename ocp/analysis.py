@@ -371,19 +371,20 @@ def write_analysis(result: AnalysisResult, out_dir, *, overwrite: bool = False) 
     then tables of the old run that this one does not produce (moment arms of
     other coordinates) are removed, so the folder holds one run."""
     from .motion.sto import write_sto
-    out = prepare_output_dir(out_dir, overwrite=overwrite, marker=RESULT_MARKER)
-    files = result.files()
-    old = out / RESULT_MARKER
-    if old.exists():
+    old = Path(out_dir) / RESULT_MARKER
+    previous = []
+    if overwrite and old.is_file():
         try:
             previous = json.loads(old.read_text()).get("files", [])
         except (ValueError, AttributeError):
             previous = []
-        for name in previous:
-            if isinstance(name, str) and name not in files and Path(name).name == name \
-                    and name.endswith(".sto"):
-                (out / name).unlink(missing_ok=True)
-        old.unlink()
+    # Drops the old marker: from here until the new one, an unfinished run.
+    out = prepare_output_dir(out_dir, overwrite=overwrite, marker=RESULT_MARKER)
+    files = result.files()
+    for name in previous if isinstance(previous, list) else []:
+        if isinstance(name, str) and name not in files and Path(name).name == name \
+                and name.endswith(".sto"):
+            (out / name).unlink(missing_ok=True)
     for name, table in files.items():
         write_sto(out / name, table, name=table.name)
     info = dict(result.info, files=list(files))

@@ -50,7 +50,12 @@ def _inverse(args) -> int:
     loads = read_external_loads(args.external_loads) if args.external_loads else None
     if args.points is not None and args.points < 2:
         raise OcpError("--points must be at least 2")
-    options = _options(args.options) if args.options else None  # None: MocoInverse's muscle settings
+    options = None          # run_inverse's default: MocoInverse's muscle settings
+    if args.options:
+        from ..convert.options import ConversionOptions, load_options
+        from ..convert.run import INVERSE_MUSCLES
+        # Settings the file leaves out keep ocp inverse's own defaults.
+        options = load_options(args.options, defaults=ConversionOptions(muscles=INVERSE_MUSCLES))
     metrics = run_inverse(model, table, out=args.out, external_loads=loads, t0=args.t0, t1=args.t1,
                           points=args.points, overwrite=args.overwrite, options=options,
                           fill_missing=args.fill_missing, contacts=contacts, contact_file=args.contacts)

@@ -12,8 +12,11 @@ squares
 the ε the objective's own effort, actuator and contact weights relative to
 J's.  It is the paper's inner QP (the BFGS method solves it at every
 evaluation), and with the objective's weights it is the exact inverse-mode
-problem, so its solution is IPOPT's starting point: the forces the capture
-needs, in milliseconds instead of an IPOPT solve.
+problem: the forces the capture needs, in milliseconds instead of an IPOPT
+solve.  (As IPOPT's starting point it was measured no better than the IPOPT
+inverse solve: the full solve's iteration count swings with tiny changes of
+the start: on the front kick 13 iterations after the IPOPT inverse start
+against 18 after this one, but 97 against 25 with the right leg at 40 %.)
 """
 from __future__ import annotations
 

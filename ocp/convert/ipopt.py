@@ -41,6 +41,9 @@ class IpoptSolver:
             "max_iter": int(o.max_iterations),
             "tol": float(o.tolerance),
             "acceptable_tol": max(10 * float(o.tolerance), 1e-4),
+            # "Acceptable" is no looser on feasibility than "succeeded" (the
+            # default 1e-2 would allow ~13 N·m of unclosed dynamics).
+            "acceptable_constr_viol_tol": 1e-4,
             "print_level": int(o.print_level),
             "linear_solver": o.linear_solver,
             "max_wall_time": float(o.time_cap_s),
@@ -106,6 +109,10 @@ class IpoptSolver:
         evals = sum(v for k, v in stats.items() if k.startswith("t_wall_nlp"))
         stats["function_evaluation_s"] = evals
         stats["solver_internal_s"] = max(stats.get("t_wall_total", wall) - evals, 0.0)
+        g = np.asarray(out["g"]).ravel()
+        # Largest violation of any constraint row (scaled units: τ by body
+        # weight × height, positions in m), so that nothing hides in it.
+        stats["constraint_violation"] = float(max(np.max(lbg - g, initial=0.0), np.max(g - ubg, initial=0.0)))
         x = np.asarray(out["x"]).ravel()
         sol = build_solution(tr, x, p, solver="ipopt", status=status,
                              converged=status in _SUCCESS, iterations=stats["iterations"],

@@ -6,8 +6,15 @@ written next to every result.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Literal
+
+
+def _finite(**values: float) -> None:
+    for name, v in values.items():
+        if not math.isfinite(v):
+            raise ValueError(f"{name} must be a finite number")
 
 
 @dataclass(frozen=True)
@@ -37,6 +44,7 @@ class Weights:
 
     def __post_init__(self):
         for name in ("residual", "tracking", "effort", "actuator", "contact", "footprint", "duration"):
+            _finite(**{f"weight '{name}'": getattr(self, name)})
             if getattr(self, name) < 0:
                 raise ValueError(f"weight '{name}' must be ≥ 0")
 
@@ -57,6 +65,7 @@ class TranscriptionOptions:
     muscle_paths: Literal["polynomial", "geometric"] = "polynomial"
 
     def __post_init__(self):
+        _finite(knot_spacing_s=self.knot_spacing_s, duration_bounds=sum(self.duration_bounds))
         if self.n_spans is not None and self.n_spans < 1:
             raise ValueError("n_spans must be ≥ 1")
         if self.knot_spacing_s <= 0:
@@ -78,6 +87,7 @@ class MuscleOptions:
     active_width_scale: float = 1.0
 
     def __post_init__(self):
+        _finite(active_width_scale=self.active_width_scale)
         if self.active_width_scale <= 0:
             raise ValueError("active_width_scale must be > 0")
 
@@ -93,6 +103,7 @@ class ContactOptions:
     footprints: Literal["fixed", "free", "penalty"] = "fixed"
 
     def __post_init__(self):
+        _finite(friction=self.friction)
         if self.friction <= 0:
             raise ValueError("friction must be > 0")
 
@@ -106,7 +117,11 @@ class SolverOptions:
         default: on the 92-muscle default model one point's Hessian block
         (~450k SX instructions) takes about 4 minutes to compile at -O1 for a
         1.9× faster evaluation, which a single conversion never pays back.
-    time_cap_s: wall-time limit (BFGS baseline and IPOPT alike).
+    time_cap_s: wall-time limit of each solve (BFGS baseline and IPOPT
+        alike; a conversion's initial inverse solve and its full solve each
+        get it).
+    linear_solver: IPOPT's linear solver, "mumps" or "spral" (both ship
+        with CasADi).
     """
     method: Literal["ipopt", "bfgs"] = "ipopt"
     hessian: Literal["exact", "limited-memory"] = "exact"
@@ -115,8 +130,19 @@ class SolverOptions:
     jit: bool = False
     time_cap_s: float = 600.0
     print_level: int = 0
-    linear_solver: str = "mumps"
+    linear_solver: Literal["mumps", "spral"] = "mumps"
     bfgs_gradient: Literal["envelope", "finite-difference"] = "envelope"
+
+    def __post_init__(self):
+        _finite(tolerance=self.tolerance, time_cap_s=self.time_cap_s)
+        if self.max_iterations < 1:
+            raise ValueError("max_iterations must be ≥ 1")
+        if self.tolerance <= 0:
+            raise ValueError("tolerance must be > 0")
+        if self.time_cap_s <= 0:
+            raise ValueError("time_cap_s must be > 0")
+        if not 0 <= self.print_level <= 12:
+            raise ValueError("print_level must be between 0 and 12")
 
 
 @dataclass(frozen=True)
@@ -152,12 +178,26 @@ class ConversionOptions:
         return r, (1.0 if self.contact.footprints == "penalty" else r)
 
 
-def load_options(path) -> ConversionOptions:
+def load_options(path, *, defaults: ConversionOptions | None = None) -> ConversionOptions:
     """Conversion options from a YAML file (any subset of the tree; unknown
-    keys and wrong types are one-line errors naming the key and line)."""
-    from ..config import from_dict, load_yaml
+    keys and wrong types are one-line errors naming the key and line).
+    What the file leaves out comes from ``defaults`` (key by key, at every
+    depth), else from the dataclass defaults."""
+    from ..config import from_dict, load_yaml, to_dict
     from ..errors import ScenarioError
     data = load_yaml(path)
     if not isinstance(data, dict):
         raise ScenarioError("expected a mapping of conversion options at the top level", source=path)
+    if defaults is not None:
+        _fill_missing(data, to_dict(defaults))
     return from_dict(ConversionOptions, data, source=path)
+
+
+def _fill_missing(data: dict, defaults: dict) -> None:
+    """Insert ``defaults``' keys that ``data`` lacks, in place (so the
+    file's own keys keep their line numbers)."""
+    for key, value in defaults.items():
+        if key not in data:
+            data[key] = value
+        elif isinstance(data[key], dict) and isinstance(value, dict):
+            _fill_missing(data[key], value)

@@ -141,16 +141,25 @@ def run_inverse(model: Model, table: CoordinateTable, *, out, external_loads=Non
     spans = max(4, min((len(times) - 1) // 2, int(round(duration / INVERSE_KNOT_SPACING_S))))
     cap = capture_from_samples(model, times, q, n_spans=spans)
     opts = options or ConversionOptions(muscles=INVERSE_MUSCLES)
+    if opts.solver.method != "ipopt":
+        raise OcpError("inverse mode solves with IPOPT; solver.method 'bfgs' is for 'ocp convert'",
+                       source=str(table.source))
     # The motion is the capture itself: same basis, same duration.
     opts = replace(opts, transcription=replace(opts.transcription, duration_bounds=(1.0, 1.0),
                                                n_spans=cap.basis.n_spans))
     problem = ConversionProblem(model, cap, contacts=contacts, options=opts,
                                 name=str(table.source or "motion"))
+    if not contacts and external_loads is None:
+        notes.append("no ground contact given (--external-loads or --contacts): the root's "
+                     "residual carries the whole ground reaction")
     n_points = points or len(times)
     ext_bodies: tuple[str, ...] = ()
     loads = None
     if external_loads is not None:
         loads = list(external_loads.evaluate(times[[0]]).values())
+        if not loads:
+            raise OcpError("no ExternalForce here applies a force (all have appliesForce false); "
+                           "expected at least one", source=external_loads.source)
         ext_bodies = tuple(l.body for l in loads)
         bodies = {b.name for b in model.bodies}
         for l in loads:
@@ -195,12 +204,17 @@ def load_capture(model: Model, motion: str, *, t0=None, t1=None, contact_file=No
     instead (:mod:`ocp.motion.contact_file`)."""
     from ..motion.builtin import RECIPES, make_motion
     if motion in RECIPES and not Path(motion).exists():
+        from ..motion.coordinates import model_coordinates
         mo = make_motion(motion, model)
-        notes = [f"built-in motion '{motion}': {mo.description}"]
+        table = CoordinateTable(mo.times, mo.coordinates, mo.q, source=f"built-in motion '{motion}'")
+        # The window (and its checks) as for a file.
+        times, q, notes = model_coordinates(table, model, t0=t0, t1=t1)
+        notes.insert(0, f"built-in motion '{motion}': {mo.description}")
         if contact_file is None:
-            return mo.times, mo.q, mo.contacts, notes, motion
-        return (mo.times, mo.q, _phases_from_file(contact_file, model, mo.times, mo.q, notes), notes,
-                motion)
+            phases = _window_phases(mo.contacts, float(mo.times[0]), float(mo.times[-1]),
+                                    float(times[0]), float(times[-1]))
+            return times, q, phases, notes, motion
+        return times, q, _phases_from_file(contact_file, model, times, q, notes), notes, motion
     path = Path(motion)
     if not path.exists():
         raise OcpError(f"no such motion file, and not a built-in motion ({', '.join(RECIPES)})",
@@ -242,6 +256,9 @@ def run_convert(model: Model, motion: str, *, out, options: ConversionOptions | 
                                 options=opts, name=name or label).checked()
     out = prepare_output_dir(out, overwrite=overwrite)
     sol, tr = solve_problem(problem)
+    init = sol.stats.get("initial_inverse")
+    if init and init["status"] not in ("Solve_Succeeded", "Solved_To_Acceptable_Level"):
+        notes.append(f"the initial inverse solve (the starting point) ended with {init['status']}")
     wall = time.perf_counter() - wall0
     metrics = write_result(out, sol, problem, {"notes": notes, "wall_total_s": wall, "motion": motion})
     if not sol.converged:

@@ -101,6 +101,8 @@ class Solution:
             "n_collocation": int(len(self.t)),
             "n_spans": int(self.n_spans),
         }
+        if "constraint_violation" in self.stats:
+            out["constraint_violation"] = float(self.stats["constraint_violation"])
         if self.mode == "inverse":
             out["reserve_rms"] = {c: rms(self.tau_ext[:, i]) for i, c in enumerate(self.coordinates)}
         return out

@@ -62,5 +62,12 @@ def prepare_output_dir(path: str | os.PathLike, *, overwrite: bool = False,
                        resume: bool = False, marker: str = "metrics.json") -> Path:
     """:func:`check_output_dir`, then create the directory."""
     path = check_output_dir(path, overwrite=overwrite, resume=resume, marker=marker)
-    path.mkdir(parents=True, exist_ok=True)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OcpError(f"cannot create the results directory: {exc.strerror}", source=str(path)) from None
+    if overwrite and (path / marker).exists():
+        # The marker goes first: until the new run writes its own, the
+        # folder reads as unfinished, never as the old run's results.
+        (path / marker).unlink()
     return path

@@ -53,6 +53,7 @@ def test_convert_writes_a_result_folder(kick_run):
     assert sorted(p.name for p in (out / "solution").iterdir()) == ["solution.json", "solution.npz"]
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["converged"] is True
+    assert metrics["constraint_violation"] < 1e-4        # IPOPT's feasibility tolerance
     assert (metrics["n_coordinates"], metrics["n_muscles"]) == (23, 92)
     problem = json.loads((out / "problem.json").read_text())
     assert problem["motion"] == "front-kick" and problem["contacts"]
@@ -88,7 +89,16 @@ def test_existing_run_is_refused_and_left_untouched(kick_run, capsys):
     ("transcription:\n  n_spans: many\n", ["transcription.n_spans", "line 2"]),  # wrong type
     ("solver:\n  hessian: exakt\n", ["solver.hessian", "line 2", "limited-memory"]),
     ("- just\n- a list\n", ["mapping"]),
-], ids=["malformed", "unknown-key", "unknown-key-flow", "wrong-type", "bad-choice", "not-a-mapping"])
+    ("solver: {max_iterations: -3}\n", ["solver", "max_iterations must be ≥ 1"]),    # IPOPT would refuse
+    ("solver: {tolerance: 0}\n", ["solver", "tolerance must be > 0"]),
+    ("solver: {linear_solver: ma99}\n", ["solver.linear_solver", "mumps"]),
+    ("solver: {time_cap_s: .inf}\n", ["solver", "time_cap_s must be a finite number"]),
+    ("contact: {friction: .inf}\n", ["contact", "friction must be a finite number"]),
+    ("weights: {residual: .inf}\n", ["weights", "finite"]),
+    ("transcription: {duration_bounds: [1.0, .inf]}\n", ["transcription", "duration_bounds must be a finite"]),
+], ids=["malformed", "unknown-key", "unknown-key-flow", "wrong-type", "bad-choice", "not-a-mapping",
+        "iterations", "tolerance", "linear-solver", "infinite-cap", "infinite-friction", "infinite-weight",
+        "infinite-duration"])
 def test_bad_options_are_one_line_and_write_nothing(tmp_path, capsys, text, names):
     opts = tmp_path / "run.yaml"
     opts.write_text(text)
@@ -245,3 +255,63 @@ def test_contacts_and_external_loads_together_are_refused(walk_file, tmp_path, c
     rc, _, stderr = _run(capsys, "inverse", "default", path, "--contacts", contacts,
                          "--external-loads", tmp_path / "grf.xml", "--out", tmp_path / "out")
     assert rc == 2 and "cannot be used together" in stderr and str(contacts) in stderr
+
+
+def test_convert_window_of_a_built_in_motion():
+    """--t0/--t1 cut a built-in motion as they cut a file: the window's
+    samples, its contact phases renormalised; a window outside the clip or
+    reversed is a one-line error."""
+    from ocp.convert.run import load_capture
+    from ocp.errors import OcpError
+    from ocp.model import load_model
+    model = load_model("default")
+    full_t, _, full_phases, _, _ = load_capture(model, "front-kick")
+    t, q, phases, _, _ = load_capture(model, "front-kick", t0=0.2, t1=1.0)
+    assert t[0] >= 0.2 - 1e-9 and t[-1] <= 1.0 + 1e-9 and len(t) < len(full_t)
+    a, b = full_t[0], full_t[-1]
+    # The standing foot's phase covers the whole window, renormalised.
+    stance = [p for p in full_phases if p.start == 0.0 and p.end == 1.0]
+    assert stance and all(any(w.point == p.point and (w.start, w.end) == (0.0, 1.0) for w in phases)
+                          for p in stance)
+    # A phase ending inside the window ends at the same absolute time.
+    for p in full_phases:
+        end = a + p.end * (b - a)
+        if t[0] < end < t[-1]:
+            w = [w for w in phases if w.point == p.point and abs(t[0] + w.end * (t[-1] - t[0]) - end) < 1e-9]
+            assert w, p
+    with pytest.raises(OcpError):
+        load_capture(model, "front-kick", t0=0.5, t1=0.2)
+
+
+def test_inverse_options_file_keeps_the_inverse_defaults_it_leaves_out(tmp_path):
+    from ocp.convert.options import ConversionOptions, load_options
+    from ocp.convert.run import INVERSE_MUSCLES
+    opts = tmp_path / "inv.yaml"
+    opts.write_text("solver: {max_iterations: 200}\nmuscles: {passive: true}\n")
+    loaded = load_options(opts, defaults=ConversionOptions(muscles=INVERSE_MUSCLES))
+    assert loaded.solver.max_iterations == 200
+    assert loaded.muscles.passive is True                                     # the file's
+    assert loaded.muscles.active_width_scale == INVERSE_MUSCLES.active_width_scale   # the default's
+
+
+def test_out_below_a_file_is_one_line(tmp_path, capsys):
+    (tmp_path / "file").write_text("x")
+    out = tmp_path / "file" / "sub"
+    rc, stdout, stderr = _run(capsys, "inverse", "default", "walk", "--points", "10", "--out", out)
+    assert rc == 2 and stderr.count("\n") == 1 and str(out) in stderr
+
+
+def test_external_loads_that_apply_no_force_are_one_line(tmp_path, capsys):
+    from ..unit.test_motion_tables import OLD_XML, _grf_file
+    _grf_file(tmp_path)
+    xml = tmp_path / "loads.xml"
+    xml.write_text(OLD_XML.replace("<isDisabled> false </isDisabled>", "<isDisabled> true </isDisabled>"))
+    from ocp.model import load_model
+    coords = load_model("default").independent_coordinates
+    t = np.linspace(0.0, 1.0, 21)
+    motion = tmp_path / "still.mot"
+    write_sto(motion, CoordinateTable(time=t, labels=tuple(coords), data=np.zeros((21, len(coords)))))
+    out = tmp_path / "out"
+    rc, stdout, stderr = _run(capsys, "inverse", "default", motion, "--external-loads", xml, "--out", out)
+    assert rc == 2 and stderr.count("\n") == 1 and str(xml) in stderr and "appliesForce" in stderr
+    assert _nothing_written(out)

@@ -311,7 +311,7 @@ class BSplineCollocation:
         x = ca.MX.sym("x", L.n)
         p = ca.MX.sym("p", L.nm + L.nq * N + 9 * self.physics.ne * N)
         Y, PP, parts = self._local_vectors(x, p)
-        G, PHI = pw["F"].map(N)(Y, PP)
+        G, PHI = self._map(pw["F"])(Y, PP)
         # Rows of the pointwise constraints that enter the NLP: every dynamics
         # residual, and the footprint rows of the contact positions.
         rows = self._footprint_rows()
@@ -353,7 +353,7 @@ class BSplineCollocation:
         vecY = ca.vec(Y)
         S = ca.jacobian(vecY, x)                      # sparse, depends on T only
         JG = self._map(pw["J"])(Y, PP)
-        GPHI = pw["grad"].map(N)(Y, PP)
+        GPHI = self._map(pw["grad"])(Y, PP)
         Jblk = ca.diagcat(*ca.horzsplit(JG, ny))
         jac_pts = ca.mtimes(Jblk, S)[sel_all, :]
         if rows and L.n_fp:

@@ -80,7 +80,10 @@ def _headline(results: dict) -> dict:
     if sol and "methods" in sol:
         m, c = sol["methods"], sol["comparisons"]
         for key, name in (("exact", "ipopt_exact"), ("limited-memory", "ipopt_lbfgs"), ("bfgs", "bfgs"),
-                          ("exact-tracking", "ipopt_exact_tracking")):
+                          ("exact-tracking", "ipopt_exact_tracking"),
+                          ("gauss-newton-tracking", "ipopt_gauss_newton_tracking")):
+            if key not in m:
+                continue
             out[f"{name}_s"] = m[key]["wall_s"]
             out[f"{name}_solve_s"] = m[key]["solve_s"]
             out[f"J_{name}"] = m[key]["J"]
@@ -95,6 +98,8 @@ def _headline(results: dict) -> dict:
         out["speedup_exact_tracking_vs_bfgs_J_bound"] = prod["speedups"]["bfgs_J"]["relation"]
         out["meets_target_50x_same_objective"] = same["meets_target_50x"]
         out["meets_target_50x_product"] = prod["meets_target_50x"]
+        if "product_gauss_newton" in c:
+            out["speedup_gauss_newton_tracking_vs_bfgs_J"] = c["product_gauss_newton"]["speedups"]["bfgs_J"]["ratio"]
     kick = results.get("kick")
     if kick and "kick_conversion_s" in kick:
         out["kick_conversion_s"] = kick["kick_conversion_s"]

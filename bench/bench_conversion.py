@@ -58,6 +58,9 @@ METHODS = {
     "limited-memory": ("limited-memory", "paper", "fixed", 60.0, 20.0),
     "bfgs": ("bfgs", "paper", "penalty", 400.0, 30.0),
     "exact-tracking": ("exact", "tracking", "fixed", 120.0, 30.0),
+    # Not the exact Hessian: the same conversion with hessian: gauss-newton,
+    # reported beside the target, never counted for it.
+    "gauss-newton-tracking": ("gauss-newton", "tracking", "fixed", 120.0, 30.0),
 }
 N_SPANS = (12, 25, 50, 100)          # × 2 Gauss points: N = 24, 50, 100, 200
 N_SPANS_QUICK = (12, 25)
@@ -372,6 +375,8 @@ def run_solvers(quick: bool = False) -> dict:
         "same_objective": _compare(res, "exact", ("limited-memory", "bfgs")),
         # The product's conversion against the paper's method, both judged by J.
         "product": _compare(res, "exact-tracking", ("bfgs",)),
+        # Informational: the target is for the exact Hessian.
+        "product_gauss_newton": _compare(res, "gauss-newton-tracking", ("bfgs",)),
     }
     for r in res.values():          # not data: the iterates and the drift measure
         del r["_history"], r["_drift"]
@@ -389,7 +394,8 @@ def _fmt_ratio(val, rel):
 
 def report_solvers(r: dict) -> str:
     labels = {"exact": "IPOPT exact Hessian", "limited-memory": "IPOPT limited-memory",
-              "bfgs": "BFGS (paper)", "exact-tracking": "IPOPT exact, tracking objective"}
+              "bfgs": "BFGS (paper)", "exact-tracking": "IPOPT exact, tracking objective",
+              "gauss-newton-tracking": "IPOPT Gauss–Newton, tracking objective"}
     cols = ["method", "objective", "footprints", "cap s", "build+post s", "solve s", "wall s", "iter", "status",
             "J [SI]", "J scaled", "τ_ext rms", "tracking °", "foot drift mm"]
     meth = r["methods"]
@@ -406,7 +412,8 @@ def report_solvers(r: dict) -> str:
              f"footprints (all methods alike); 'same J' = within {100 * r['within']:g} % of the best "
              f"(below {r['J_floor_scaled']:g} scaled counts as zero)"]
     titles = {"same_objective": "one objective for all (the paper's J)",
-              "product": "`ocp convert` as it runs (tracking objective) against the paper's BFGS, judged by J"}
+              "product": "`ocp convert` as it runs (tracking objective) against the paper's BFGS, judged by J",
+              "product_gauss_newton": "the same with hessian: gauss-newton, against the paper's BFGS, judged by J"}
     for name, c in r["comparisons"].items():
         ex_key, *others = c["methods"]
         lines.append(f"-- {titles[name]}: best J (scaled) {c['J_best_scaled']:.4g}, target J ≤ "
@@ -418,6 +425,9 @@ def report_solvers(r: dict) -> str:
             sp, sp2 = c["speedups"][f"{other}_J"], c["speedups"][f"{other}_exact_J"]
             lines.append(f"{labels[ex_key]} vs {labels[other]}: to the best J {_fmt_ratio(sp['ratio'], sp['relation'])};"
                          f"  to its own final J {_fmt_ratio(sp2['ratio'], sp2['relation'])}")
+        if ex_key.startswith("gauss-newton"):
+            lines.append("(not the exact Hessian: shown beside the target, not counted for it)")
+            continue
         verdict = "MET" if c["meets_target_50x"] else "NOT MET"
         bound = c["speedups"]["bfgs_J"]["relation"] == "≥"
         lines.append(f"target (≥ 50× faster than BFGS to the same J, at equal or lower J): {verdict}"

@@ -37,7 +37,8 @@ class IpoptSolver:
         nlp = tr.nlp
         o = self.options
         ipopt = {
-            "hessian_approximation": "exact" if o.hessian == "exact" else "limited-memory",
+            # Gauss–Newton is our own Hessian of the Lagrangian, given as "exact".
+            "hessian_approximation": "limited-memory" if o.hessian == "limited-memory" else "exact",
             "max_iter": int(o.max_iterations),
             "tol": float(o.tolerance),
             "acceptable_tol": max(10 * float(o.tolerance), 1e-4),

@@ -112,7 +112,14 @@ class ContactOptions:
 class SolverOptions:
     """method "ipopt" (one symbolic NLP) or "bfgs" (the paper's method).
 
-    hessian: "exact" (second derivatives of the SX graph) or "limited-memory".
+    hessian: "exact" (second derivatives of the SX graph), "limited-memory"
+        (IPOPT's L-BFGS), or "gauss-newton": the exact Hessian of the
+        objective and of the footprint rows, without the curvature of the
+        dynamics rows.  Their multipliers are ∂φ/∂τ_ext, which vanish as τ_ext
+        does, so near a feasible motion it is the exact Hessian; away from one
+        it is positive semi-definite where the exact one is indefinite, and
+        each point's block is ~8× cheaper.  Tracking objective only (the paper
+        objective has no curvature in the motion of its own).
     jit: compile the NLP functions to C with the system compiler.  Off by
         default: on the 92-muscle default model one point's Hessian block
         (~450k SX instructions) takes about 4 minutes to compile at -O1 for a
@@ -124,7 +131,7 @@ class SolverOptions:
         with CasADi).
     """
     method: Literal["ipopt", "bfgs"] = "ipopt"
-    hessian: Literal["exact", "limited-memory"] = "exact"
+    hessian: Literal["exact", "limited-memory", "gauss-newton"] = "exact"
     max_iterations: int = 500
     tolerance: float = 1e-6
     jit: bool = False
@@ -160,6 +167,9 @@ class ConversionOptions:
     def __post_init__(self):
         if self.objective == "paper" and self.weights.residual <= 0:
             raise ValueError("the paper objective needs weights.residual > 0")
+        if self.solver.hessian == "gauss-newton" and self.objective == "paper":
+            raise ValueError("solver.hessian 'gauss-newton' needs objective: tracking (the paper "
+                             "objective gives the motion no curvature of its own)")
         if self.solver.method == "bfgs" and self.objective != "paper":
             raise ValueError("solver.method 'bfgs' (the paper's method) minimises the paper objective: "
                              "set objective: paper")

@@ -266,7 +266,12 @@ class BSplineCollocation:
                        + wts.duration * (Tf - 1.0) ** 2)
         sf = ca.SX.sym("sigma_f")
         mu = ca.SX.sym("mu", g.numel())
-        lag = sf * phi + ca.dot(mu, g)
+        if self.problem.options.solver.hessian == "gauss-newton":
+            # Without the dynamics rows' curvature (their multipliers, ∂φ/∂τ_ext,
+            # vanish at a feasible motion): see SolverOptions.
+            lag = sf * phi + ca.dot(mu[L.nq:], g[L.nq:])
+        else:
+            lag = sf * phi + ca.dot(mu, g)
         hess, grad = ca.hessian(lag, y)
         return {
             "F": ca.Function("point_F", [y, pp], [g, phi]),

@@ -57,3 +57,35 @@ def test_custom_derivatives_match_automatic(footprints, objective):
         assert np.allclose(gf2, gf.ravel(), rtol=1e-9, atol=1e-9)
         assert np.allclose(Jg2, Jg, rtol=1e-9, atol=1e-9)
         assert np.allclose(np.triu(H2), np.triu(H), rtol=1e-8, atol=1e-8)
+
+
+def test_gauss_newton_hessian_is_the_exact_one_without_the_dynamics_curvature():
+    """hessian: gauss-newton: the Hessian of the Lagrangian with the
+    dynamics rows' multipliers set to zero — the objective's and the
+    footprint rows' curvature exactly, at any multipliers."""
+    import dataclasses
+
+    from ocp.convert.options import SolverOptions
+    tr0 = small_problem("fixed", "tracking")
+    opts = dataclasses.replace(tr0.problem.options, solver=SolverOptions(hessian="gauss-newton"))
+    tr = BSplineCollocation(dataclasses.replace(tr0.problem, options=opts))
+    nlp = tr.nlp
+    x, p, f, g = nlp["x"], nlp["p"], nlp["f"], nlp["g"]
+    lam_f = ca.MX.sym("lf")
+    lam_g = ca.MX.sym("lg", g.numel())
+    n_dyn = nlp["n_pointwise_rows"]
+    assert tr.n_footprint_rows > 0          # premise: footprint rows carry curvature
+    mask = ca.DM([0.0] * n_dyn + [1.0] * (g.numel() - n_dyn))
+    auto = ca.Function("auto", [x, p, lam_f, lam_g], [ca.hessian(lam_f * f + ca.dot(mask * lam_g, g), x)[0]])
+    rng = np.random.default_rng(4)
+    xv = tr.initial_guess() + 0.05 * rng.standard_normal(tr.layout.n)
+    pv = tr.parameters()
+    lg = rng.standard_normal(g.numel())
+    H = np.asarray(ca.densify(auto(xv, pv, 0.7, lg)))
+    H2 = np.asarray(ca.densify(nlp["derivatives"]["hess_lag"](xv, pv, 0.7, lg)))
+    assert np.allclose(np.triu(H2), np.triu(H), rtol=1e-8, atol=1e-8)
+    # ... and the dynamics multipliers do not enter it at all.
+    lg2 = lg.copy()
+    lg2[:n_dyn] = rng.standard_normal(n_dyn)
+    H3 = np.asarray(ca.densify(nlp["derivatives"]["hess_lag"](xv, pv, 0.7, lg2)))
+    assert np.allclose(H3, H2, rtol=0, atol=0)

@@ -96,9 +96,10 @@ def test_existing_run_is_refused_and_left_untouched(kick_run, capsys):
     ("contact: {friction: .inf}\n", ["contact", "friction must be a finite number"]),
     ("weights: {residual: .inf}\n", ["weights", "finite"]),
     ("transcription: {duration_bounds: [1.0, .inf]}\n", ["transcription", "duration_bounds must be a finite"]),
+    ("objective: paper\nsolver: {hessian: gauss-newton}\n", ["gauss-newton", "objective: tracking"]),
 ], ids=["malformed", "unknown-key", "unknown-key-flow", "wrong-type", "bad-choice", "not-a-mapping",
         "iterations", "tolerance", "linear-solver", "infinite-cap", "infinite-friction", "infinite-weight",
-        "infinite-duration"])
+        "infinite-duration", "gauss-newton-paper"])
 def test_bad_options_are_one_line_and_write_nothing(tmp_path, capsys, text, names):
     opts = tmp_path / "run.yaml"
     opts.write_text(text)

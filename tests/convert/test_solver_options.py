@@ -76,3 +76,20 @@ def test_warm_started_resolve_matches_a_cold_solve_in_fewer_iterations():
     assert warm.iterations < cold.iterations
     assert _settled_deg(warm).mean() < _settled_deg(strong).mean() - 2.0
     assert warm.metrics()["balance_residual_rms"] < 1e-3
+
+
+def test_gauss_newton_reaches_the_exact_solution(exact):
+    """Gauss–Newton leaves out only the dynamics rows' curvature, whose
+    multipliers vanish with τ_ext: the impossible hold settles at the
+    analytic angle, at the exact Hessian's solution."""
+    sol, _ = solve_problem(_hold(SolverOptions(hessian="gauss-newton")))
+    assert sol.converged, sol.status
+    assert sol.stats["hessian"] == "gauss-newton"
+    np.testing.assert_allclose(_settled_deg(sol), np.degrees(max_holdable_angle()), atol=0.3)
+    np.testing.assert_allclose(sol.q, exact.q, atol=5e-4)     # rad; both within tolerance 1e-6
+    assert sol.metrics()["tau_ext_rms"] < 1e-3
+
+
+def test_gauss_newton_needs_the_tracking_objective():
+    with pytest.raises(ValueError, match="gauss-newton"):
+        ConversionOptions(objective="paper", solver=SolverOptions(hessian="gauss-newton"))

@@ -306,10 +306,15 @@ def _solve_method(model, method: str, cap_s: float) -> dict:
                  "min_J_any_evaluation": min((J for _, J in st["J_history"]), default=None)}
     else:
         history = iterate_history(tr, log)
-        init = st.get("initial_inverse", {})
-        solve_s = float(st["solve_wall_s"]) + float(init.get("solve_wall_s", 0.0))
-        extra = {"initial_inverse_iterations": init.get("iterations"),
-                 "initial_inverse_status": init.get("status"),
+        init = st.get("initial_point", {})
+        init_s = float(init.get("solve_wall_s", 0.0))
+        if not init.get("ipopt_call", True):
+            # Found before the first IPOPT call, so not in the iterates' clock.
+            history = [(t + init_s, *rest) for t, *rest in history]
+        solve_s = float(st["solve_wall_s"]) + init_s
+        extra = {"initial_point": init.get("method"), "initial_point_s": init_s,
+                 "initial_point_iterations": init.get("iterations"),
+                 "initial_point_status": init.get("status"),
                  "iterates_recorded": len(log.records), "iterates_kinematically_feasible": len(history),
                  "function_evaluation_s": st.get("function_evaluation_s"),
                  "solver_internal_s": st.get("solver_internal_s")}
@@ -407,7 +412,8 @@ def report_solvers(r: dict) -> str:
              f"from the capture; N={any_m['n_collocation']}, {any_m['n_variables']} variables",
              table(cols, rows),
              "footprints: 'fixed' = constraints (IPOPT), 'penalty' = the footprint penalty alone (BFGS); "
-             "build+post = wall − solve; IPOPT solve = initial inverse solve + full solve",
+             "build+post = wall − solve; IPOPT solve = its initial point (paper objective: the closing forces "
+             "with KKT multipliers; tracking: an inverse solve) + the full solve",
              f"times to a J count an iterate only with its feet within {1e3 * r['kinematic_tol']:g} mm of their "
              f"footprints (all methods alike); 'same J' = within {100 * r['within']:g} % of the best "
              f"(below {r['J_floor_scaled']:g} scaled counts as zero)"]
@@ -508,8 +514,8 @@ def _timed_conversion(model, options) -> dict:
     t0 = time.perf_counter()
     sol, tr = solve_problem(kick_problem(model, options))
     wall = time.perf_counter() - t0
-    solve = float(sol.stats["solve_wall_s"]) + float(sol.stats.get("initial_inverse", {}).get("solve_wall_s", 0.0))
-    its = sol.iterations + int(sol.stats.get("initial_inverse", {}).get("iterations", 0))
+    solve = float(sol.stats["solve_wall_s"]) + float(sol.stats.get("initial_point", {}).get("solve_wall_s", 0.0))
+    its = sol.iterations + int(sol.stats.get("initial_point", {}).get("iterations", 0))
     return {"n_collocation": tr.N, "n_spans": tr.basis.n_spans, "n_muscles": tr.layout.nm,
             "n_variables": int(tr.layout.n), "seconds": wall, "solve_s": solve, "build_s": wall - solve,
             "iterations": sol.iterations, "iterations_incl_initial": its,
@@ -555,7 +561,7 @@ def report_scaling(r: dict) -> str:
     fmt = lambda k: "n/a" if r[k] is None else f"{r[k]:.2f}"  # noqa: E731
     return "\n".join([
         f"\n[3] Scaling of the kick conversion (tracking objective, 2 Gauss points per span, "
-        f"cap {r['time_cap_s']:g} s each); ms/iter = solve time over IPOPT iterations incl. the initial inverse solve",
+        f"cap {r['time_cap_s']:g} s each); ms/iter = solve time over IPOPT iterations incl. the initial inverse solve (the tracking objective's start)",
         table(cols, [row(x) for x in r["scaling"]]),
         f"time ~ N^k: k = {fmt('exponent_N_total')} (total), {fmt('exponent_N_solve')} (solve), "
         f"{fmt('exponent_N_build')} (build), {fmt('exponent_N_per_iteration')} (per iteration)",

@@ -12,11 +12,11 @@ squares
 the ε the objective's own effort, actuator and contact weights relative to
 J's.  It is the paper's inner QP (the BFGS method solves it at every
 evaluation), and with the objective's weights it is the exact inverse-mode
-problem: the forces the capture needs, in milliseconds instead of an IPOPT
-solve.  (As IPOPT's starting point it was measured no better than the IPOPT
-inverse solve: the full solve's iteration count swings with tiny changes of
-the start: on the front kick 13 iterations after the IPOPT inverse start
-against 18 after this one, but 97 against 25 with the right leg at 40 %.)
+problem: the forces the capture needs, in a fraction of a second instead of
+an IPOPT solve.  With :func:`kkt_start`'s multipliers it is the paper
+objective's starting point (``run.solve_problem``); for the tracking
+objective it was measured no better than the IPOPT inverse solve, whose
+full-solve iteration counts swing with tiny changes of the start.
 """
 from __future__ import annotations
 
@@ -130,6 +130,34 @@ class ClosingForces:
         ex = np.zeros((9 * tr.physics.ne, tr.N)) if ext is None else np.asarray(ext, float)
         Z, r0, M = self.solve(Q, Qd, Qdd, sc, ex, 1.0)
         return self.nlp_point(C, 1.0, Z, r0, M)
+
+
+def kkt_start(tr: BSplineCollocation, x: np.ndarray, p: np.ndarray):
+    """Multipliers consistent with the point ``x`` of closing forces, as
+    IPOPT's warm start for the full problem.
+
+    The dynamics rows' multipliers are exact: τ_ext is free and enters its
+    row alone, so stationarity in e gives λ = ∂φ/∂e = 2·w·(J weight)·T·e.
+    The bounds active at x take the rest of the Lagrangian's gradient
+    (the force variables' reduced gradients); the motion's (C, T) and all
+    other rows start at zero, as the motion is free in the full problem.
+    Returns (lam_x, lam_g) in CasADi's sign convention."""
+    L = tr.layout
+    opts = tr.problem.options
+    n_dyn = tr.nlp["n_pointwise_rows"]
+    parts = L.split(x)
+    wr = 1.0 if opts.objective == "paper" else opts.weights.residual
+    lam_g = np.zeros(tr.nlp["g"].numel())
+    lam_g[:n_dyn] = (2.0 * wr * float(parts["T"].squeeze()) * parts["e"] * tr.w[None, :]).ravel(order="F")
+    d = tr.nlp["derivatives"]
+    grad = np.asarray(d["grad_f"](x, p)[1]).ravel()
+    grad += np.asarray(ca.mtimes(d["jac_g"](x, p)[1].T, ca.DM(lam_g))).ravel()
+    lbx, ubx = tr.bounds()
+    active = (np.isclose(x, lbx) | np.isclose(x, ubx)) & (lbx < ubx)
+    lam_x = np.where(active, -grad, 0.0)
+    for block in ("C", "T"):
+        lam_x[L.slices[block][0]] = 0.0
+    return lam_x, lam_g
 
 
 def _footprints(tr: BSplineCollocation) -> np.ndarray:

@@ -81,8 +81,22 @@ def write_result(out: Path, sol: Solution, problem: ConversionProblem, extra: di
     return metrics
 
 
-def solve_problem(problem: ConversionProblem, *, initialize: str = "inverse"):
-    """Solve a conversion with the method its options name."""
+def solve_problem(problem: ConversionProblem, *, initialize: str | None = None):
+    """Solve a conversion with the method its options name.
+
+    IPOPT starts from the capture with the forces that close its dynamics:
+    ``initialize`` "inverse" finds them by an IPOPT solve with the motion
+    held (the point only: its multipliers belong to the fixed problem);
+    "closing-forces" by the per-point least squares of
+    :mod:`.closing_forces`, with the multipliers that make it a KKT point of
+    the held problem (the motion's dropped).  By default the tracking
+    objective starts by "inverse" and the paper objective by
+    "closing-forces", whose IPOPT default initial multipliers are far off
+    its scale (bound multipliers 1 against gradients ~1e-5), which costs ~10
+    heavily regularised iterations: measured over right-leg strengths
+    1.0–0.2 on the front kick, 38 s against 58 s for the paper objective,
+    77 against 76 s for the tracking one.  ``stats["initial_point"]`` says
+    which, and how long it took."""
     from .transcription import BSplineCollocation
     tr = BSplineCollocation(problem)
     opts = problem.options.solver
@@ -90,23 +104,30 @@ def solve_problem(problem: ConversionProblem, *, initialize: str = "inverse"):
         from .bfgs import BfgsSolver
         return BfgsSolver(tr).solve(), tr
     from .ipopt import IpoptSolver, WarmStart
+    if initialize is None:
+        initialize = "closing-forces" if problem.options.objective == "paper" else "inverse"
     solver = IpoptSolver(tr)
-    warm = None
     if initialize == "inverse":
-        # The capture's own muscle forces and ground reactions (kinematics
-        # held) start the full problem.  Only the point: its multipliers belong
-        # to the fixed problem, and a full warm start (small barrier) was
-        # measured slower from an infeasible capture (weak kick: 143 against
-        # 97 iterations) and no faster from a feasible one.
         first = solver.solve(fix_motion=True)
         warm = WarmStart(first.warm.x)
+        start = {"method": "inverse", "status": first.status, "iterations": first.iterations,
+                 "solve_wall_s": first.stats["solve_wall_s"], "ipopt_call": True,
+                 "tau_ext_rms": first.metrics()["tau_ext_rms"],
+                 "balance_residual_rms": first.metrics()["balance_residual_rms"]}
+    elif initialize == "closing-forces":
+        from .closing_forces import ClosingForces, kkt_start
+        forces = ClosingForces(tr)
+        t0 = time.perf_counter()
+        x = forces.capture_point()
+        lam_x, lam_g = kkt_start(tr, x, tr.parameters())
+        warm = WarmStart(x, lam_x, lam_g)
+        start = {"method": "closing-forces", "status": "Solve_Succeeded", "iterations": 0,
+                 "solve_wall_s": time.perf_counter() - t0, "ipopt_call": False}
+    else:
+        raise ValueError(f"unknown initial point {initialize!r}")
     sol = solver.solve(warm=warm)
     sol.stats["build_s"] = solver.build_s
-    if initialize == "inverse":
-        sol.stats["initial_inverse"] = {"status": first.status, "iterations": first.iterations,
-                                        "solve_wall_s": first.stats["solve_wall_s"],
-                                        "tau_ext_rms": first.metrics()["tau_ext_rms"],
-                                        "balance_residual_rms": first.metrics()["balance_residual_rms"]}
+    sol.stats["initial_point"] = start
     return sol, tr
 
 
@@ -256,9 +277,9 @@ def run_convert(model: Model, motion: str, *, out, options: ConversionOptions | 
                                 options=opts, name=name or label).checked()
     out = prepare_output_dir(out, overwrite=overwrite)
     sol, tr = solve_problem(problem)
-    init = sol.stats.get("initial_inverse")
+    init = sol.stats.get("initial_point")
     if init and init["status"] not in ("Solve_Succeeded", "Solved_To_Acceptable_Level"):
-        notes.append(f"the initial inverse solve (the starting point) ended with {init['status']}")
+        notes.append(f"the initial {init['method']} solve (the starting point) ended with {init['status']}")
     wall = time.perf_counter() - wall0
     metrics = write_result(out, sol, problem, {"notes": notes, "wall_total_s": wall, "motion": motion})
     if not sol.converged:

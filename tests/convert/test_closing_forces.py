@@ -48,3 +48,26 @@ def test_closing_forces_are_the_inverse_mode_optimum(objective):
 def _constraints(tr, x, p):
     import casadi as ca
     return ca.Function("g", [tr.nlp["x"], tr.nlp["p"]], [tr.nlp["g"]])(x, p)
+
+
+def test_kkt_start_is_stationary_in_the_forces():
+    """kkt_start's multipliers make the closing forces a stationary point of
+    the held problem in τ_ext (exactly) and in the activations (as the
+    bounded least squares' own optimality): ∇f + Jᵀλ_g + λ_x = 0 there."""
+    import casadi as ca
+
+    from ocp.convert.closing_forces import kkt_start
+    tr = small_problem("fixed", "paper")
+    x = ClosingForces(tr).capture_point()
+    p = tr.parameters()
+    lam_x, lam_g = kkt_start(tr, x, p)
+    d = tr.nlp["derivatives"]
+    r = (np.asarray(d["grad_f"](x, p)[1]).ravel()
+         + np.asarray(ca.mtimes(d["jac_g"](x, p)[1].T, ca.DM(lam_g))).ravel() + lam_x)
+    scale = np.abs(lam_g).max()
+    assert scale > 0
+    for block in ("e", "a"):
+        sl = tr.layout.slices[block][0]
+        assert np.abs(r[sl]).max() < 1e-6 * scale, block
+    # The motion starts free: no bound multipliers on it.
+    assert not lam_x[tr.layout.slices["C"][0]].any()

@@ -365,25 +365,28 @@ def analyze(model: Model, table: CoordinateTable, *, external_loads: ExternalLoa
                           info)
 
 
+def _previous_tables(marker: Path) -> list[str]:
+    """The .sto tables an earlier run's marker lists (plain names only)."""
+    try:
+        names = json.loads(marker.read_text()).get("files", [])
+    except (OSError, ValueError, AttributeError):
+        return []
+    return [n for n in names if isinstance(n, str) and Path(n).name == n and n.endswith(".sto")] \
+        if isinstance(names, list) else []
+
+
 def write_analysis(result: AnalysisResult, out_dir, *, overwrite: bool = False) -> Path:
     """Write every table of ``result`` into ``out_dir`` and, last,
     ``analysis.json``.  An existing analysis is refused unless ``overwrite``;
     then tables of the old run that this one does not produce (moment arms of
     other coordinates) are removed, so the folder holds one run."""
     from .motion.sto import write_sto
-    old = Path(out_dir) / RESULT_MARKER
-    previous = []
-    if overwrite and old.is_file():
-        try:
-            previous = json.loads(old.read_text()).get("files", [])
-        except (ValueError, AttributeError):
-            previous = []
+    previous = _previous_tables(Path(out_dir) / RESULT_MARKER) if overwrite else []
     # Drops the old marker: from here until the new one, an unfinished run.
     out = prepare_output_dir(out_dir, overwrite=overwrite, marker=RESULT_MARKER)
     files = result.files()
-    for name in previous if isinstance(previous, list) else []:
-        if isinstance(name, str) and name not in files and Path(name).name == name \
-                and name.endswith(".sto"):
+    for name in previous:
+        if name not in files:
             (out / name).unlink(missing_ok=True)
     for name, table in files.items():
         write_sto(out / name, table, name=table.name)

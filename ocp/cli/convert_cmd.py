@@ -7,9 +7,12 @@ from pathlib import Path
 from ..errors import OcpError
 
 
-def _options(path):
+def _options(path, defaults=None):
+    """Options from ``path``; what it leaves out comes from ``defaults``."""
     from ..convert.options import ConversionOptions, load_options
-    return ConversionOptions() if path is None else load_options(path)
+    if path is None:
+        return defaults or ConversionOptions()
+    return load_options(path, defaults=defaults)
 
 
 def _convert(args) -> int:
@@ -28,13 +31,12 @@ def _inverse(args) -> int:
     from ..motion.external_loads import read_external_loads
     from ..motion.sto import read_sto
     from ..motion.builtin import RECIPES, make_motion
-    from ..motion.table import CoordinateTable
     model = load_model(args.model, function_based_paths=args.function_based_paths)
     contacts = ()
     if args.motion in RECIPES and not Path(args.motion).exists():
         # A built-in motion is checked with its own contact phases.
         mo = make_motion(args.motion, model)
-        table = CoordinateTable(mo.times, mo.coordinates, mo.q, source=f"built-in motion '{args.motion}'")
+        table = mo.table()
         contacts = mo.contacts
     elif not Path(args.motion).is_file():
         raise OcpError(f"motion file not found (nor a built-in motion: {', '.join(RECIPES)})",
@@ -50,12 +52,10 @@ def _inverse(args) -> int:
     loads = read_external_loads(args.external_loads) if args.external_loads else None
     if args.points is not None and args.points < 2:
         raise OcpError("--points must be at least 2")
-    options = None          # run_inverse's default: MocoInverse's muscle settings
-    if args.options:
-        from ..convert.options import ConversionOptions, load_options
-        from ..convert.run import INVERSE_MUSCLES
-        # Settings the file leaves out keep ocp inverse's own defaults.
-        options = load_options(args.options, defaults=ConversionOptions(muscles=INVERSE_MUSCLES))
+    from ..convert.options import ConversionOptions
+    from ..convert.run import INVERSE_MUSCLES
+    # Settings an options file leaves out keep ocp inverse's own defaults.
+    options = _options(args.options, defaults=ConversionOptions(muscles=INVERSE_MUSCLES))
     metrics = run_inverse(model, table, out=args.out, external_loads=loads, t0=args.t0, t1=args.t1,
                           points=args.points, overwrite=args.overwrite, options=options,
                           fill_missing=args.fill_missing, contacts=contacts, contact_file=args.contacts)

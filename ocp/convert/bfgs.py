@@ -108,8 +108,7 @@ class BfgsSolver:
         opts = tr.problem.options.solver
         cap = opts.time_cap_s if time_cap_s is None else time_cap_s
         grad_mode = gradient or opts.bfgs_gradient
-        sc = np.array([m.max_force_scale for m in tr.model.muscles]) if scale is None else np.asarray(scale, float)
-        ex = np.zeros((9 * tr.physics.ne, tr.N)) if ext is None else ext
+        sc, ex = tr.muscle_scales(scale), tr.external_loads(ext)
         if theta0 is None:
             th0 = tr.capture_coefficients.ravel(order="F")
             if self.free_duration:

@@ -13,7 +13,7 @@ the ε the objective's own effort, actuator and contact weights relative to
 J's.  It is the paper's inner QP (the BFGS method solves it at every
 evaluation), and with the objective's weights it is the exact inverse-mode
 problem: the forces the capture needs, in a fraction of a second instead of
-an IPOPT solve.  With :func:`kkt_start`'s multipliers it is the paper
+an IPOPT solve.  With :meth:`ClosingForces.kkt_multipliers` it is the paper
 objective's starting point (``run.solve_problem``); for the tracking
 objective it was measured no better than the IPOPT inverse solve, whose
 full-solve iteration counts swing with tiny changes of the start.
@@ -116,7 +116,7 @@ class ClosingForces:
         tr = self.tr
         e = np.column_stack([r0[:, j] - M[:, j * self.nz:(j + 1) * self.nz] @ Z[:, j] for j in range(tr.N)])
         return tr.layout.join({"C": C, "T": Tf, "a": Z[:self.nm], "u": Z[self.nm:self.nm + self.na],
-                               "e": e, "lam": self.contact_forces(Z), "fp": _footprints(tr)})
+                               "e": e, "lam": self.contact_forces(Z), "fp": tr.captured_footprints})
 
     def capture_point(self, scale=None, ext=None) -> np.ndarray:
         """The NLP point of the capture (duration as captured) with its
@@ -126,42 +126,33 @@ class ClosingForces:
         basis = [tr.basis.matrix(tr.s, d) for d in (0, 1, 2)]
         T = tr.T_capture
         Q, Qd, Qdd = (basis[0] @ C).T, (basis[1] @ C).T / T, (basis[2] @ C).T / T ** 2
-        sc = np.array([m.max_force_scale for m in tr.model.muscles]) if scale is None else scale
-        ex = np.zeros((9 * tr.physics.ne, tr.N)) if ext is None else np.asarray(ext, float)
-        Z, r0, M = self.solve(Q, Qd, Qdd, sc, ex, 1.0)
+        Z, r0, M = self.solve(Q, Qd, Qdd, tr.muscle_scales(scale), tr.external_loads(ext), 1.0)
         return self.nlp_point(C, 1.0, Z, r0, M)
 
+    def kkt_multipliers(self, x: np.ndarray, p: np.ndarray):
+        """Multipliers consistent with the point ``x`` of closing forces, as
+        IPOPT's warm start for the full problem.
 
-def kkt_start(tr: BSplineCollocation, x: np.ndarray, p: np.ndarray):
-    """Multipliers consistent with the point ``x`` of closing forces, as
-    IPOPT's warm start for the full problem.
-
-    The dynamics rows' multipliers are exact: τ_ext is free and enters its
-    row alone, so stationarity in e gives λ = ∂φ/∂e = 2·w·(J weight)·T·e.
-    The bounds active at x take the rest of the Lagrangian's gradient
-    (the force variables' reduced gradients); the motion's (C, T) and all
-    other rows start at zero, as the motion is free in the full problem.
-    Returns (lam_x, lam_g) in CasADi's sign convention."""
-    L = tr.layout
-    opts = tr.problem.options
-    n_dyn = tr.nlp["n_pointwise_rows"]
-    parts = L.split(x)
-    wr = 1.0 if opts.objective == "paper" else opts.weights.residual
-    lam_g = np.zeros(tr.nlp["g"].numel())
-    lam_g[:n_dyn] = (2.0 * wr * float(parts["T"].squeeze()) * parts["e"] * tr.w[None, :]).ravel(order="F")
-    d = tr.nlp["derivatives"]
-    grad = np.asarray(d["grad_f"](x, p)[1]).ravel()
-    grad += np.asarray(ca.mtimes(d["jac_g"](x, p)[1].T, ca.DM(lam_g))).ravel()
-    lbx, ubx = tr.bounds()
-    active = (np.isclose(x, lbx) | np.isclose(x, ubx)) & (lbx < ubx)
-    lam_x = np.where(active, -grad, 0.0)
-    for block in ("C", "T"):
-        lam_x[L.slices[block][0]] = 0.0
-    return lam_x, lam_g
-
-
-def _footprints(tr: BSplineCollocation) -> np.ndarray:
-    fp = np.zeros((3, tr.layout.n_fp))
-    for p, ph in enumerate(tr.problem.contacts[:tr.layout.n_fp]):
-        fp[:, p] = ph.footprint
-    return fp
+        The dynamics rows' multipliers are exact: τ_ext is free and enters
+        its row alone, so stationarity in e gives λ = ∂φ/∂e = 2·w·(J
+        weight)·T·e.  The bounds active at x take the rest of the
+        Lagrangian's gradient (the force variables' reduced gradients); the
+        motion's (C, T) and all other rows start at zero, as the motion is
+        free in the full problem.  Returns (lam_x, lam_g) in CasADi's sign
+        convention."""
+        tr = self.tr
+        L = tr.layout
+        n_dyn = tr.nlp["n_pointwise_rows"]
+        parts = L.split(x)
+        lam_g = np.zeros(tr.nlp["g"].numel())
+        lam_g[:n_dyn] = (2.0 * self.j_weight * float(parts["T"].squeeze()) * parts["e"]
+                         * tr.w[None, :]).ravel(order="F")
+        d = tr.nlp["derivatives"]
+        grad = np.asarray(d["grad_f"](x, p)[1]).ravel()
+        grad += np.asarray(ca.mtimes(d["jac_g"](x, p)[1].T, ca.DM(lam_g))).ravel()
+        lbx, ubx = tr.bounds()
+        active = (np.isclose(x, lbx) | np.isclose(x, ubx)) & (lbx < ubx)
+        lam_x = np.where(active, -grad, 0.0)
+        for block in ("C", "T"):
+            lam_x[L.slices[block][0]] = 0.0
+        return lam_x, lam_g

@@ -117,8 +117,10 @@ class SolverOptions:
         objective and of the footprint rows, without the curvature of the
         dynamics rows.  Their multipliers are ∂φ/∂τ_ext, which vanish as τ_ext
         does, so near a feasible motion it is the exact Hessian; away from one
-        it is positive semi-definite where the exact one is indefinite, and
-        each point's block is ~8× cheaper.  Tracking objective only (the paper
+        it leaves out the dynamics' curvature that makes the exact one strongly
+        indefinite (only the footprint rows' kinematic curvature stays), and
+        a point's block takes 15× fewer operations (30k against 450k SX
+        instructions on the default model).  Tracking objective only (the paper
         objective has no curvature in the motion of its own).
     jit: compile the NLP functions to C with the system compiler.  Off by
         default: on the 92-muscle default model one point's Hessian block

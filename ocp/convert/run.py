@@ -107,6 +107,7 @@ def solve_problem(problem: ConversionProblem, *, initialize: str | None = None):
     if initialize is None:
         initialize = "closing-forces" if problem.options.objective == "paper" else "inverse"
     solver = IpoptSolver(tr)
+    build_s = solver.build_s
     if initialize == "inverse":
         first = solver.solve(fix_motion=True)
         warm = WarmStart(first.warm.x)
@@ -115,18 +116,20 @@ def solve_problem(problem: ConversionProblem, *, initialize: str | None = None):
                  "tau_ext_rms": first.metrics()["tau_ext_rms"],
                  "balance_residual_rms": first.metrics()["balance_residual_rms"]}
     elif initialize == "closing-forces":
-        from .closing_forces import ClosingForces, kkt_start
+        from .closing_forces import ClosingForces
+        t0 = time.perf_counter()
         forces = ClosingForces(tr)
+        build_s += time.perf_counter() - t0
         t0 = time.perf_counter()
         x = forces.capture_point()
-        lam_x, lam_g = kkt_start(tr, x, tr.parameters())
+        lam_x, lam_g = forces.kkt_multipliers(x, tr.parameters())
         warm = WarmStart(x, lam_x, lam_g)
         start = {"method": "closing-forces", "status": "Solve_Succeeded", "iterations": 0,
                  "solve_wall_s": time.perf_counter() - t0, "ipopt_call": False}
     else:
         raise ValueError(f"unknown initial point {initialize!r}")
     sol = solver.solve(warm=warm)
-    sol.stats["build_s"] = solver.build_s
+    sol.stats["build_s"] = build_s
     sol.stats["initial_point"] = start
     return sol, tr
 
@@ -227,9 +230,8 @@ def load_capture(model: Model, motion: str, *, t0=None, t1=None, contact_file=No
     if motion in RECIPES and not Path(motion).exists():
         from ..motion.coordinates import model_coordinates
         mo = make_motion(motion, model)
-        table = CoordinateTable(mo.times, mo.coordinates, mo.q, source=f"built-in motion '{motion}'")
         # The window (and its checks) as for a file.
-        times, q, notes = model_coordinates(table, model, t0=t0, t1=t1)
+        times, q, notes = model_coordinates(mo.table(), model, t0=t0, t1=t1)
         notes.insert(0, f"built-in motion '{motion}': {mo.description}")
         if contact_file is None:
             phases = _window_phases(mo.contacts, float(mo.times[0]), float(mo.times[-1]),

@@ -452,12 +452,27 @@ class BSplineCollocation:
         for j in range(self.N):
             for k in np.flatnonzero(self.active[j]):
                 lam[3 * k + 1, j] = 1.0 / n_on[j]
-        fp = np.zeros((3, L.n_fp))
-        for p, ph in enumerate(self.problem.contacts[:L.n_fp]):
+        return L.join({"C": self.capture_coefficients, "T": 1.0, "a": 0.05, "lam": lam,
+                       "fp": self.captured_footprints})
+
+    @property
+    def captured_footprints(self) -> np.ndarray:
+        """(3, n_fp): the free footprints' values as captured (footprints: free)."""
+        fp = np.zeros((3, self.layout.n_fp))
+        for p, ph in enumerate(self.problem.contacts[:self.layout.n_fp]):
             fp[:, p] = ph.footprint
-        return L.join({"C": self.capture_coefficients, "T": 1.0, "a": 0.05, "lam": lam, "fp": fp})
+        return fp
+
+    def muscle_scales(self, scale=None) -> np.ndarray:
+        """Each muscle's maximum-force scale: ``scale``, or the model's own."""
+        if scale is None:
+            return np.array([m.max_force_scale for m in self.model.muscles])
+        return np.asarray(scale, float)
+
+    def external_loads(self, ext=None) -> np.ndarray:
+        """(9·ne, N) measured loads at the points: ``ext``, or none."""
+        return np.zeros((9 * self.physics.ne, self.N)) if ext is None else np.asarray(ext, float)
 
     def parameters(self, scale=None, ext=None) -> np.ndarray:
-        sc = np.array([m.max_force_scale for m in self.model.muscles]) if scale is None else np.asarray(scale, float)
-        ex = np.zeros((9 * self.physics.ne, self.N)) if ext is None else np.asarray(ext, float)
-        return np.concatenate([sc, self.q_capture.ravel(order="F"), ex.ravel(order="F")])
+        return np.concatenate([self.muscle_scales(scale), self.q_capture.ravel(order="F"),
+                               self.external_loads(ext).ravel(order="F")])

@@ -97,6 +97,11 @@ class BuiltinMotion:
     contacts: tuple[ContactPhase, ...]
     balance_over: str | None = None
 
+    def table(self):
+        """The motion as a coordinate table, as if read from a file."""
+        from .table import CoordinateTable
+        return CoordinateTable(self.times, self.coordinates, self.q, source=f"built-in motion '{self.name}'")
+
 
 @dataclass(frozen=True)
 class _Gait:

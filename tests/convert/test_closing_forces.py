@@ -50,17 +50,17 @@ def _constraints(tr, x, p):
     return ca.Function("g", [tr.nlp["x"], tr.nlp["p"]], [tr.nlp["g"]])(x, p)
 
 
-def test_kkt_start_is_stationary_in_the_forces():
-    """kkt_start's multipliers make the closing forces a stationary point of
+def test_kkt_multipliers_make_the_forces_stationary():
+    """kkt_multipliers make the closing forces a stationary point of
     the held problem in τ_ext (exactly) and in the activations (as the
     bounded least squares' own optimality): ∇f + Jᵀλ_g + λ_x = 0 there."""
     import casadi as ca
 
-    from ocp.convert.closing_forces import kkt_start
     tr = small_problem("fixed", "paper")
-    x = ClosingForces(tr).capture_point()
+    forces = ClosingForces(tr)
+    x = forces.capture_point()
     p = tr.parameters()
-    lam_x, lam_g = kkt_start(tr, x, p)
+    lam_x, lam_g = forces.kkt_multipliers(x, p)
     d = tr.nlp["derivatives"]
     r = (np.asarray(d["grad_f"](x, p)[1]).ravel()
          + np.asarray(ca.mtimes(d["jac_g"](x, p)[1].T, ca.DM(lam_g))).ravel() + lam_x)

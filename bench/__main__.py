@@ -3,10 +3,11 @@ from __future__ import annotations
 
 import os
 
+from ocp.blas_threads import pin_before_numpy
+
 # Before anything imports numpy: threaded BLAS is 10–100× slower when both
 # cores are busy (CasADi maps over two threads during the solves).
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-os.environ.setdefault("OMP_NUM_THREADS", "1")
+pin_before_numpy()
 
 import argparse  # noqa: E402
 import inspect  # noqa: E402

@@ -47,6 +47,10 @@ WITHIN = 0.01            # "same J": within 1 % of the best
 J_FLOOR = 1e-12          # scaled J below this (τ_ext rms ≈ 1 mN·m) counts as zero
 KINEMATIC_TOL = 1e-4     # m (footprints), body weights (friction rows)
 WEAK_SCALE = 0.3
+# IPOPT's solves take seconds and vary ±5–10 % between runs on a noisy
+# machine: each is repeated and the run with the median solve time kept
+# (BFGS, minutes long, runs once).
+IPOPT_REPEATS = 3
 FATIGUE_SERIES = (0.8, 0.6, 0.5, 0.4, 0.3)   # the kick stays feasible down to about 0.5
 # Time caps in s (full run, --quick) and how each method holds the footprints.
 # method: (solver, objective, footprints, time cap full, quick).  "exact-
@@ -335,6 +339,13 @@ def _solve_method(model, method: str, cap_s: float) -> dict:
     }
 
 
+def _median_run(model, method: str, cap_s: float, repeats: int) -> dict:
+    runs = sorted((_solve_method(model, method, cap_s) for _ in range(repeats)), key=lambda r: r["solve_s"])
+    kept = runs[len(runs) // 2]
+    kept["repeats_solve_s"] = [r["solve_s"] for r in runs]
+    return kept
+
+
 def _speedup(ex_t, other_t, other_solve_s):
     """(exact's speed-up, "=" or "≥"); ≥ when the other method never got
     there (its whole run is the lower bound); None when exact never did."""
@@ -374,7 +385,7 @@ def _compare(results: dict[str, dict], ex_key: str, others: tuple[str, ...]) -> 
 def run_solvers(quick: bool = False) -> dict:
     model = right_leg_scaled(default_model(), WEAK_SCALE)
     caps = {m: v[4] if quick else v[3] for m, v in METHODS.items()}
-    res = {m: _solve_method(model, m, caps[m]) for m in METHODS}
+    res = {m: _median_run(model, m, caps[m], 1 if quick or m == "bfgs" else IPOPT_REPEATS) for m in METHODS}
     comparisons = {
         # One objective for the three: the paper's J (eq. 9) from the capture.
         "same_objective": _compare(res, "exact", ("limited-memory", "bfgs")),
@@ -411,6 +422,9 @@ def report_solvers(r: dict) -> str:
     lines = [f"\n[1] Conversion solvers — the front kick with the right-leg muscles ×{r['right_leg_scale']}, "
              f"from the capture; N={any_m['n_collocation']}, {any_m['n_variables']} variables",
              table(cols, rows),
+             "each row is the median-time run of its repeats (solve s): "
+             + "; ".join(f"{labels[k]} " + ", ".join(f"{t:.3g}" for t in m.get("repeats_solve_s", [m["solve_s"]]))
+                         for k, m in meth.items()),
              "footprints: 'fixed' = constraints (IPOPT), 'penalty' = the footprint penalty alone (BFGS); "
              "build+post = wall − solve; IPOPT solve = its initial point (paper objective: the closing forces "
              "with KKT multipliers; tracking: an inverse solve) + the full solve",
@@ -436,7 +450,12 @@ def report_solvers(r: dict) -> str:
             continue
         verdict = "MET" if c["meets_target_50x"] else "NOT MET"
         bound = c["speedups"]["bfgs_J"]["relation"] == "≥"
-        lines.append(f"target (≥ 50× faster than BFGS to the same J, at equal or lower J): {verdict}"
+        # The issue's target compares the methods on one problem (the
+        # paper's J); the product's own objective is reported against the
+        # same bar, for reference.
+        what = ("target" if name == "same_objective"
+                else "for reference, the same bar on the product's objective (the target is judged on one problem, above)")
+        lines.append(f"{what} (≥ 50× faster than BFGS to the same J, at equal or lower J): {verdict}"
                      + (" — a lower bound: BFGS never got there within its cap" if bound else ""))
     return "\n".join(lines)
 

@@ -13,9 +13,13 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
+from .blas_threads import pin_before_numpy
 
-from .errors import OcpError
+pin_before_numpy()
+
+import numpy as np  # noqa: E402
+
+from .errors import OcpError  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -11,7 +11,10 @@ import argparse
 import importlib
 import sys
 
+from ..blas_threads import pin_before_numpy
 from ..errors import OcpError
+
+pin_before_numpy()   # before any sub-command loads NumPy
 
 COMMAND_MODULES = (
     "ocp.cli.model_cmd",

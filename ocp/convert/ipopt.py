@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ..blas_threads import pin_casadi_blas
 from .options import SolverOptions
 from .solution import Solution
 from .transcription import BSplineCollocation
@@ -34,6 +35,7 @@ class IpoptSolver:
         self.tr = tr
         self.options = options or tr.problem.options.solver
         t0 = time.perf_counter()
+        pin_casadi_blas()
         nlp = tr.nlp
         o = self.options
         ipopt = {
@@ -53,6 +55,15 @@ class IpoptSolver:
             "fixed_variable_treatment": "make_parameter",
             "sb": "yes",
         }
+        if o.linear_solver == "mumps":
+            # Approximate minimum degree instead of MUMPS's automatic choice:
+            # the KKT matrix is block-banded (B-spline coefficients couple
+            # neighbouring points only), and AMD orders it as well at less
+            # cost.  Measured on the weak kick: time in IPOPT 1.16 → 0.75 s
+            # for the same 18 iterations; over right-leg strengths 1.0–0.2,
+            # 35 → 29 s (paper objective) and 54 → 48 s (tracking); inverse
+            # mode on Moco 3D unchanged.
+            ipopt["mumps_pivot_order"] = 0
         opts = {"ipopt": ipopt, "print_time": False, "error_on_fail": False}
         opts.update(nlp["derivatives"])
         if o.jit:

@@ -9,6 +9,8 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ..blas_threads import pin_casadi_blas
+
 
 def solve_least_squares(r: ca.SX, x: ca.SX, x0, lbx=None, ubx=None, *, tol: float = 1e-10,
                         max_iter: int = 200) -> tuple[np.ndarray, dict]:
@@ -31,6 +33,7 @@ def solve_least_squares(r: ca.SX, x: ca.SX, x0, lbx=None, ubx=None, *, tol: floa
                                 [ca.triu(lam_f * ca.mtimes(Jm.T, Jm))],
                                 ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"]),
     }
+    pin_casadi_blas()
     solver = ca.nlpsol("least_squares", "ipopt", {"x": xm, "f": f}, opts)
     lbx = -np.inf * np.ones(n) if lbx is None else np.asarray(lbx, float)
     ubx = np.inf * np.ones(n) if ubx is None else np.asarray(ubx, float)

@@ -21,6 +21,7 @@ from .solution import Solution
 from .transcription import BSplineCollocation
 
 _SUCCESS = {"Solve_Succeeded", "Solved_To_Acceptable_Level"}
+START_MU_MAX = 1e-4   # IPOPT's mu_max for solves from a given start (see IpoptSolver)
 
 
 @dataclass
@@ -71,10 +72,21 @@ class IpoptSolver:
                          "jit_options": {"flags": ["-O1"], "verbose": False}})
         problem = {"x": nlp["x"], "p": nlp["p"], "f": nlp["f"], "g": nlp["g"]}
         self.solver = ca.nlpsol("conversion", "ipopt", problem, opts)
+        # From a given start (the capture with its closing forces, or a
+        # previous solution) the barrier parameter is capped: adaptive μ
+        # otherwise raises it to ~1e-2 in the first iterations, pushing the
+        # start back into the interior, and the exact Hessian's large inertia
+        # corrections then crawl back.  Measured on the front kick over
+        # right-leg strengths 1.0–0.2: tracking 48 → 33 s in total (97 → 20
+        # iterations at 40 %), paper 29 → 28 s, fatigue re-solves unchanged.
+        # Not for solves without a start (inverse mode: Moco 3D 7 → 10
+        # iterations with the cap).
+        capped = dict(ipopt, mu_max=START_MU_MAX)
+        self.start_solver = ca.nlpsol("conversion_start", "ipopt", problem, dict(opts, ipopt=capped))
         # Warm starts keep the point and its multipliers: a small barrier
         # parameter and tiny bound pushes, so IPOPT does not first push a
         # good solution back into the interior.
-        warm = dict(opts, ipopt=dict(ipopt, warm_start_init_point="yes", mu_init=1e-5,
+        warm = dict(opts, ipopt=dict(capped, warm_start_init_point="yes", mu_init=1e-5,
                                      warm_start_bound_push=1e-9, warm_start_bound_frac=1e-9,
                                      warm_start_slack_bound_push=1e-9,
                                      warm_start_slack_bound_frac=1e-9,
@@ -96,7 +108,7 @@ class IpoptSolver:
         x0 = np.clip(x0, lbx, ubx)
         p = tr.parameters(scale, ext)
         args = dict(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-        solver = self.solver
+        solver = self.solver if warm is None else self.start_solver
         if warm is not None and warm.lam_x is not None:
             args["lam_x0"] = warm.lam_x
             args["lam_g0"] = warm.lam_g

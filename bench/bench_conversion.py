@@ -482,14 +482,11 @@ def run_kick(quick: bool = False) -> dict:
     tr = BSplineCollocation(kick_problem(model, ConversionOptions()))
     solver = IpoptSolver(tr)
     build = time.perf_counter() - t0
-    # The first solve starts as solve_problem starts it: from the capture's
-    # own muscle forces (kinematics held), the motion's bound multipliers dropped.
+    # The first solve starts as solve_problem starts the tracking objective:
+    # from the capture's own forces (kinematics held), the point only.
     t0 = time.perf_counter()
     held = solver.solve(fix_motion=True)
-    lam_x = held.warm.lam_x.copy()
-    for block in ("C", "T"):
-        lam_x[tr.layout.slices[block][0]] = 0.0
-    prev = first = solver.solve(warm=WarmStart(held.warm.x, lam_x, held.warm.lam_g))
+    prev = first = solver.solve(warm=WarmStart(held.warm.x))
     first_s = time.perf_counter() - t0
     right = np.array([m.name.endswith("_r") for m in model.muscles])
     series = []

@@ -60,10 +60,7 @@ class IpoptSolver:
             # Approximate minimum degree instead of MUMPS's automatic choice:
             # the KKT matrix is block-banded (B-spline coefficients couple
             # neighbouring points only), and AMD orders it as well at less
-            # cost.  Measured on the weak kick: time in IPOPT 1.16 → 0.75 s
-            # for the same 18 iterations; over right-leg strengths 1.0–0.2,
-            # 35 → 29 s (paper objective) and 54 → 48 s (tracking); inverse
-            # mode on Moco 3D unchanged.
+            # cost (measurements: docs/conversion.md).
             ipopt["mumps_pivot_order"] = 0
         opts = {"ipopt": ipopt, "print_time": False, "error_on_fail": False}
         opts.update(nlp["derivatives"])
@@ -76,11 +73,8 @@ class IpoptSolver:
         # previous solution) the barrier parameter is capped: adaptive μ
         # otherwise raises it to ~1e-2 in the first iterations, pushing the
         # start back into the interior, and the exact Hessian's large inertia
-        # corrections then crawl back.  Measured on the front kick over
-        # right-leg strengths 1.0–0.2: tracking 48 → 33 s in total (97 → 20
-        # iterations at 40 %), paper 29 → 28 s, fatigue re-solves unchanged.
-        # Not for solves without a start (inverse mode: Moco 3D 7 → 10
-        # iterations with the cap).
+        # corrections then crawl back (measurements: docs/conversion.md).
+        # Not for solves without a start: inverse mode is slower with it.
         capped = dict(ipopt, mu_max=START_MU_MAX)
         self.start_solver = ca.nlpsol("conversion_start", "ipopt", problem, dict(opts, ipopt=capped))
         # Warm starts keep the point and its multipliers: a small barrier

@@ -24,7 +24,21 @@ import numpy as np
 from .goals import End
 from .states.quadrature import Quadrature
 
-THREADS = max(1, min(2, os.cpu_count() or 1))
+
+
+def _threads() -> int:
+    """Worker threads for the per-point maps: ``OCP_THREADS`` when set to a
+    positive integer (a blank, non-numeric or ≤ 0 value counts as unset, as
+    OpenBLAS treats its own variables), else two where there are two cores.
+    Processes that run side by side (pytest's workers, a sweep's) set it to 1
+    so that their threads do not contend for the same cores."""
+    value = os.environ.get("OCP_THREADS", "").strip()
+    if value.isdigit() and int(value) > 0:
+        return int(value)
+    return max(1, min(2, os.cpu_count() or 1))
+
+
+THREADS = _threads()
 
 
 def objective_density(pt, goals) -> ca.SX:

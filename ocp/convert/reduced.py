@@ -63,15 +63,18 @@ class ReducedObjective:
         end = terminal_expr(tr, {"T": Tf}, goals)
         self._terminal = None if end is None else ca.Function("terminal", [Tf], [end, ca.gradient(end, Tf)])
 
+    def _point_symbols(self):
+        """One point's symbols: q, q̇, q̈, the closing forces' z, T/T_capture, the point parameters."""
+        nq = self.tr.layout_counts.nq
+        q, qd, qdd = (ca.SX.sym(n, nq) for n in ("q", "qd", "qdd"))
+        _, pp = self.tr.space.symbols()
+        return q, qd, qdd, ca.SX.sym("z", self.forces.nz), ca.SX.sym("Tf"), pp
+
     def _point_function(self) -> ca.Function:
         """One point's φ (every goal, at τ_ext = ρ(z), plus the ridge) and
         its gradient in (q, q̇, q̈, T/T_capture) at fixed z."""
         tr, cf = self.tr, self.forces
-        nq = tr.layout_counts.nq
-        q, qd, qdd = (ca.SX.sym(n, nq) for n in ("q", "qd", "qdd"))
-        z = ca.SX.sym("z", cf.nz)
-        Tf = ca.SX.sym("Tf")
-        _, pp = tr.space.symbols()
+        q, qd, qdd, z, Tf, pp = self._point_symbols()
         rho, _ = cf._residual(q, qd, qdd, z, Tf, pp)
         y = cf._local(q, qd, qdd, z, Tf, pp, rho)
         phi = objective_density(tr.space.point(y, pp), self.goals)
@@ -88,12 +91,8 @@ class ReducedObjective:
         their Jacobians in (q, q̇, q̈): the exact Gauss–Newton curvature of
         those goals, BFGS's initial Hessian (None when there are none)."""
         tr, cf = self.tr, self.forces
-        nq = tr.layout_counts.nq
-        q, qd, qdd = (ca.SX.sym(n, nq) for n in ("q", "qd", "qdd"))
-        z = ca.SX.sym("z", cf.nz)
-        Tf = ca.SX.sym("Tf")
-        _, pp = tr.space.symbols()
-        e = ca.SX.sym("e", nq)
+        q, qd, qdd, z, Tf, pp = self._point_symbols()
+        e = ca.SX.sym("e", tr.layout_counts.nq)
         pt = tr.space.point(cf._local(q, qd, qdd, z, Tf, pp, e), pp)
         rows = []
         for g in self.goals:

@@ -72,13 +72,18 @@ class IDSetup:
     notes: tuple[str, ...] = field(default=())
 
 
-def _root(path: Path, tool: str) -> ET.Element:
+def _document(path: Path) -> ET.Element:
+    """The setup file's XML root, or one line saying why it cannot be read."""
     if not path.exists():
         raise MotionError("setup file not found", source=path)
     try:
-        root = ET.parse(path).getroot()
+        return ET.parse(path).getroot()
     except ET.ParseError as exc:
         raise MotionError(f"not well-formed XML ({exc})", source=path) from None
+
+
+def _root(path: Path, tool: str) -> ET.Element:
+    root = _document(path)
     el = root if root.tag == tool else root.find(tool)
     if el is None:
         kinds = ", ".join(c.tag for c in root if isinstance(c.tag, str)) or root.tag
@@ -90,12 +95,7 @@ def setup_kind(path: str | os.PathLike) -> str:
     """The tool an OpenSim setup file is for (``InverseKinematicsTool``,
     ``ScaleTool``, ``InverseDynamicsTool`` …)."""
     path = Path(path)
-    if not path.exists():
-        raise MotionError("setup file not found", source=path)
-    try:
-        root = ET.parse(path).getroot()
-    except ET.ParseError as exc:
-        raise MotionError(f"not well-formed XML ({exc})", source=path) from None
+    root = _document(path)
     kids = [c.tag for c in root if isinstance(c.tag, str)] if root.tag == "OpenSimDocument" \
         else [root.tag]
     if len(kids) != 1:

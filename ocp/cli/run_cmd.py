@@ -26,12 +26,15 @@ def _run(args) -> int:
     if args.no_figures:
         loaded = without_figures(loaded)
     _check_effector(loaded)
-    progress = Progress(quiet=args.quiet, verbose=args.verbose)
     if args.workers is not None and args.workers < 1:
         raise OcpError(f"--workers must be at least 1, got {args.workers}")
-    outcomes = run_scenario(loaded, Path(args.out) if args.out else None, resume=args.resume,
-                            force=args.force, progress=progress, argv=["ocp"] + sys.argv[1:],
-                            scheduler=args.scheduler, workers=args.workers)
+    progress = Progress(quiet=args.quiet, verbose=args.verbose)
+    try:
+        outcomes = run_scenario(loaded, Path(args.out) if args.out else None, resume=args.resume,
+                                force=args.force, progress=progress, argv=["ocp"] + sys.argv[1:],
+                                scheduler=args.scheduler, workers=args.workers)
+    finally:
+        progress.close()
     for o in outcomes:
         m = o.metrics
         print(json.dumps({"run": o.label or loaded.name, "status": o.status, "out": str(o.out),
@@ -75,8 +78,11 @@ def _reproduce(args) -> int:
     from ..scenario.execute import Progress  # start-up: loads CasADi
     from ..scenario.reproduce import reproduce  # start-up: loads CasADi
     only = [n.strip() for n in args.only.split(",") if n.strip()] if args.only else None
-    entries = reproduce(Path(args.out), only=only, progress=Progress(quiet=args.quiet),
-                        figures=not args.no_figures)
+    progress = Progress(quiet=args.quiet)
+    try:
+        entries = reproduce(Path(args.out), only=only, progress=progress, figures=not args.no_figures)
+    finally:
+        progress.close()
     passed = sum(e["pass"] is True for e in entries)
     failed = sum(e["pass"] is False for e in entries)
     print(json.dumps({"claims": len(entries), "pass": passed, "fail": failed,
@@ -105,9 +111,11 @@ def register(sub) -> None:
                         "per CPU)")
     p.add_argument("--no-figures", action="store_true",
                    help="draw no figures (the scenario's outputs.figures ignored)")
-    p.add_argument("-q", "--quiet", action="store_true", help="print no progress lines")
+    p.add_argument("-q", "--quiet", action="store_true",
+                   help="print no progress (the result lines on stdout stay)")
     p.add_argument("-v", "--verbose", action="store_true",
-                   help="also print IPOPT's iterations (objective, infeasibility) as they go")
+                   help="away from a terminal, print every IPOPT iteration (objective, "
+                        "infeasibility), not one every 10 s")
     p.set_defaults(func=_run)
 
     v = sub.add_parser("validate", help="check a scenario file and the files it names, run nothing")

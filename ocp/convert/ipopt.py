@@ -18,6 +18,7 @@ import numpy as np
 
 from ..blas_threads import pin_casadi_blas
 from ..io import signals
+from ..io.solver_log import TABLE_PRINT_LEVEL, SolverEvents, captured
 from ..numerics.interrupt import stop_callback
 from .options import SolverOptions
 from .report import build_solution
@@ -42,9 +43,15 @@ class Solved(NamedTuple):
 
 
 class IpoptSolver:
-    def __init__(self, tr: BSplineCollocation, options: SolverOptions | None = None):
+    def __init__(self, tr: BSplineCollocation, options: SolverOptions | None = None, *,
+                 events: SolverEvents | None = None):
+        """``events``: where IPOPT's output goes while it solves (its lines
+        and iterations, :mod:`ocp.io.solver_log`); IPOPT then prints at
+        least its iteration table.  None: IPOPT prints at the options'
+        print level to stdout."""
         self.tr = tr
         self.options = options or tr.problem.options.solver
+        self.events = events
         t0 = time.perf_counter()
         pin_casadi_blas()
         nlp = tr.nlp
@@ -58,7 +65,8 @@ class IpoptSolver:
             # "Acceptable" is no looser on feasibility than "succeeded" (the
             # default 1e-2 would allow ~13 N·m of unclosed dynamics).
             "acceptable_constr_viol_tol": 1e-4,
-            "print_level": int(o.print_level),
+            "print_level": max(int(o.print_level), TABLE_PRINT_LEVEL) if events is not None
+            else int(o.print_level),
             "linear_solver": o.linear_solver,
             "max_wall_time": float(o.time_cap_s),
             "mu_strategy": "adaptive",
@@ -102,7 +110,9 @@ class IpoptSolver:
         self.build_s = time.perf_counter() - t0
 
     def solve(self, *, fix_motion: bool = False, scale=None, ext=None,
-              warm: WarmStart | None = None, mode: str | None = None) -> Solved:
+              warm: WarmStart | None = None, mode: str | None = None, title: str | None = None) -> Solved:
+        """``title``: what this solve is, for the events' log (default:
+        from the arguments)."""
         tr = self.tr
         lbx, ubx = tr.bounds(fix_motion=fix_motion)
         lbg, ubg = tr.row_bounds(fix_motion=fix_motion)
@@ -116,11 +126,16 @@ class IpoptSolver:
             args["lam_g0"] = warm.lam_g
             solver = self.warm_solver
         t0 = time.perf_counter()
-        with signals.quiet():   # a signal stops IPOPT, then raises Interrupted here
+        if title is None:
+            title = ("the motion held" if fix_motion else "conversion") + (" (warm start)" if warm else "")
+        # a signal stops IPOPT, then raises Interrupted when leaving quiet()
+        with signals.quiet(), captured(self.events, title):
             out = solver(**args)
         wall = time.perf_counter() - t0
         st = solver.stats()
         status = str(st.get("return_status", "unknown"))
+        if self.events is not None:
+            self.events.solve_finished(status, int(st.get("iter_count", 0)))
         stats = {
             "solve_wall_s": wall,
             "build_s": self.build_s,

@@ -52,7 +52,7 @@ def held_capture(model: Model, times, q, options: ConversionOptions):
     return cap, opts
 
 
-def solve_problem(problem: ConversionProblem, *, initialize: str | None = None
+def solve_problem(problem: ConversionProblem, *, initialize: str | None = None, events=None
                   ) -> tuple[Solution, BSplineCollocation]:
     """Solve a conversion with the method its options name.
 
@@ -66,11 +66,12 @@ def solve_problem(problem: ConversionProblem, *, initialize: str | None = None
     "closing-forces", whose IPOPT default initial multipliers are far off
     its scale (bound multipliers 1 against gradients ~1e-5), which costs ~10
     heavily regularised iterations (measurements: docs/conversion.md).
-    ``stats["initial_point"]`` says which, and how long it took."""
+    ``stats["initial_point"]`` says which, and how long it took.
+    ``events``: where IPOPT's output goes (:class:`~ocp.io.solver_log.SolverEvents`)."""
     tr = BSplineCollocation(problem)
     if problem.options.solver.method == "bfgs":
         return BfgsSolver(tr).solve(), tr
-    solved = solve_from_start(IpoptSolver(tr), initialize=initialize)
+    solved = solve_from_start(IpoptSolver(tr, events=events), initialize=initialize)
     return solved.solution, tr
 
 
@@ -88,7 +89,8 @@ def solve_from_start(solver: IpoptSolver, *, initialize: str | None = None, scal
         initialize = "closing-forces" if paper else "inverse"
     build_s = solver.build_s
     if initialize == "inverse":
-        first, held = solver.solve(fix_motion=True, scale=scale)
+        first, held = solver.solve(fix_motion=True, scale=scale,
+                                   title="starting point: the capture held (inverse)")
         warm = WarmStart(held.x)
         m = first.metrics()
         start = {"method": "inverse", "status": first.status, "iterations": first.iterations,
@@ -106,7 +108,7 @@ def solve_from_start(solver: IpoptSolver, *, initialize: str | None = None, scal
                  "solve_wall_s": time.perf_counter() - t0, "ipopt_call": False}
     else:
         raise ValueError(f"unknown initial point {initialize!r}")
-    solved = solver.solve(warm=warm, scale=scale)
+    solved = solver.solve(warm=warm, scale=scale, title="conversion")
     solved.solution.stats["build_s"] = build_s
     solved.solution.stats["initial_point"] = start
     return solved

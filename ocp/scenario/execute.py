@@ -17,14 +17,14 @@ import importlib
 import json
 import os
 import shutil
-import sys
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..config import dump_yaml
 from ..errors import OcpError, ScenarioError, SolveError
 from ..io import atomic_write_text
+from ..io.solver_log import SOLVER_LOG
 from ..study import jobs as study_jobs
 from ..study.manifest import MANIFEST, input_hashes, new_manifest, now, read_manifest, sha256_text
 from ..convert.solution import Solution
@@ -36,26 +36,10 @@ from ..study.record import MARKER, motion_table
 from ..study.run import run_in
 from .cluster import dask_available, run_on_dask
 from .load import Loaded, Point
+from .progress import Progress, eta_text
 from .to_job import check, model_path, to_job
 
 RESULTS = Path("results")
-
-
-class Progress:
-    """Stage lines on stderr: plain text (one line per stage, with the
-    time), nothing with ``quiet``; ``verbose`` also lets IPOPT print its
-    iterations (objective, infeasibility) as it goes."""
-
-    def __init__(self, *, quiet: bool = False, verbose: bool = False, stream=None):
-        self.quiet, self.verbose = quiet, verbose
-        self.stream = stream or sys.stderr
-        self.lines: list[str] = []
-
-    def __call__(self, text: str) -> None:
-        line = f"{_dt.datetime.now().strftime('%H:%M:%S')} {text}"
-        self.lines.append(line)
-        if not self.quiet:
-            print(line, file=self.stream, flush=True)
 
 
 @dataclass
@@ -193,8 +177,6 @@ def _one(loaded: Loaded, point: Point, model, target: Path, hashes: dict, progre
         progress(f"[{point.title}] importing {Path(s.motion.import_.source).name} (inverse kinematics)")
     job, retargeting = to_job(loaded, point, model, staging)
     stages["import_s"] = time.perf_counter() - t0
-    if progress.verbose and not s.series:
-        job = replace(job, options=replace(job.options, solver=replace(job.options.solver, print_level=5)))
     what = "checking the captured motion (inverse)" if s.mode == "inverse" else \
         f"converting {s.motion.label} ({s.options.solver.method}, {s.options.objective} objective)"
     progress(f"[{point.title}] {what}")
@@ -202,16 +184,21 @@ def _one(loaded: Loaded, point: Point, model, target: Path, hashes: dict, progre
     status = "finished"
     record = None
     try:
+        events = progress.solver_events(point.title)
         if s.series:
+            first = []
+
             def each(i, total, entry):
-                eta = (time.perf_counter() - t1) / i * (total - i)
-                progress(f"[{point.title}] repetition {i}/{total}: converged={entry.get('converged')} "
-                         f"{entry.get('iterations')} iterations, ETA {eta:.0f} s")
-            series_module().run_series(job, staging / "series", resume=resume_series, progress=each)
+                first.append(i)
+                eta = (time.perf_counter() - t1) / len(first) * (total - i)
+                progress.overall(f"[{point.title}] repetition {i}/{total}: converged={entry.get('converged')} "
+                                 f"{entry.get('iterations')} iterations, {eta_text(eta)}")
+            series_module().run_series(job, staging / "series", resume=resume_series, progress=each,
+                                       events=events)
         else:
             # The staging folder is this run's own (RunFolder-like, committed by
             # _commit): the job writes into it, converged or not.
-            record = run_in(job, staging)
+            record = run_in(job, staging, events=events)
             if not record.converged:
                 status = "not converged"
     except SolveError:
@@ -234,7 +221,7 @@ def _one(loaded: Loaded, point: Point, model, target: Path, hashes: dict, progre
         if key in sol_stats:
             stages[name] = float(sol_stats[key])
     stages["total_s"] = time.perf_counter() - t0
-    manifest.update(finished=now(), status=status)
+    manifest.update(finished=now(), status=status, solver_log=solver_logs(staging))
     atomic_write_text(staging / MANIFEST, json.dumps(manifest, indent=1))
     progress(f"[{point.title}] {status}: converged={metrics.get('converged')} "
              f"{metrics.get('iterations')} iterations, tau_ext RMS {_num(metrics.get('tau_ext_rms'))} N·m, "
@@ -242,6 +229,13 @@ def _one(loaded: Loaded, point: Point, model, target: Path, hashes: dict, progre
     atomic_write_text(staging / "log.txt", "\n".join(progress.lines) + "\n")
     _commit(staging, target)
     return Outcome(point.label, target, status, metrics)
+
+
+def solver_logs(folder: Path) -> list[str]:
+    """The solver logs of a run folder (its own; a series' and its kept
+    repetitions'), relative to it."""
+    return sorted(str(p.relative_to(folder)) for p in folder.rglob(SOLVER_LOG)
+                  if not any(part.startswith(".") for part in p.relative_to(folder).parts))
 
 
 def draw_figures(folder: Path, s, progress) -> None:
@@ -314,6 +308,7 @@ def run_scenario(loaded: Loaded, out: Path | None = None, *, resume: bool = Fals
                     _remove_empty(out)
                 raise
         progress("dask is not installed: the sweep's runs go one after the other")
+    started, ran = time.perf_counter(), 0
     for point, model, target, hashes, plan in plans:
         if plan == "skip":
             progress(f"[{point.title}] already finished with the same inputs: kept")
@@ -322,6 +317,11 @@ def run_scenario(loaded: Loaded, out: Path | None = None, *, resume: bool = Fals
             continue
         try:
             outcomes.append(_one(loaded, point, model, target, hashes, progress, argv, resume))
+            ran += 1
+            if sweep:
+                left = len(todo) - ran
+                progress.overall(f"[{loaded.name}] {len(outcomes)}/{len(plans)} runs done, "
+                                 f"{eta_text((time.perf_counter() - started) / ran * left)}")
         except KeyboardInterrupt:
             progress(f"[{point.title}] interrupted; 'ocp run {loaded.path} --out {out} "
                      "--resume' starts this run again and keeps the finished ones")
@@ -360,16 +360,22 @@ def _on_dask(loaded, plans, out, progress, argv, resume, scheduler, workers) -> 
     where = "a local Dask cluster" if scheduler == "local" else f"the Dask scheduler at {scheduler}"
     progress(f"[{loaded.name}] {len(tasks)} runs on {where}")
     errors = []
+    started, finished = time.perf_counter(), []
 
     def done(result):
         outcome, error = result
+        finished.append(outcome)
         if error is not None:
             errors.append(error)
             progress(f"[{loaded.name}] a run failed: {error}")
-            return
-        m = outcome.metrics
-        progress(f"[{loaded.name}/{outcome.label}] {outcome.status}: converged={m.get('converged')} "
-                 f"{m.get('iterations')} iterations, tau_ext RMS {_num(m.get('tau_ext_rms'))} N·m")
+        else:
+            m = outcome.metrics
+            progress(f"[{loaded.name}/{outcome.label}] {outcome.status}: converged={m.get('converged')} "
+                     f"{m.get('iterations')} iterations, tau_ext RMS {_num(m.get('tau_ext_rms'))} N·m")
+        # runs go side by side: the mean time per finished run is the pace
+        pace = (time.perf_counter() - started) / len(finished)
+        progress.overall(f"[{loaded.name}] {len(outcomes) + len(finished)}/{len(plans)} runs done, "
+                         f"{eta_text(pace * (len(tasks) - len(finished)))}")
     try:
         results = run_on_dask(remote_one, tasks, scheduler=scheduler, workers=workers, on_done=done)
     except KeyboardInterrupt:

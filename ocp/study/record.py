@@ -37,7 +37,7 @@ MARKER = "metrics.json"
 #: result folder); a folder of these and ``metrics.json`` without a
 #: manifest is a run of an ocp that wrote no manifests.
 RESULT_FILES = ("motion.mot", "solution", "model.json", "options.yaml", "problem.json", MARKER,
-                "figures")
+                "figures", "solver.log")
 
 
 def result_folder(out, *, overwrite: bool = False, **kw) -> RunFolder:

@@ -21,6 +21,7 @@ from ..convert.problem import ConversionProblem
 from ..convert.solve import SUCCESS, capture_from_samples, held_capture, solve_problem
 from ..convert.transcription import BSplineCollocation
 from ..errors import OcpError, SolveError
+from ..io.solver_log import SOLVER_LOG, SolverEvents, SolverLog
 from ..motion.external_loads import read_external_loads
 from ..motion.rebody import rebody
 from ..motion.source import Capture, is_builtin, load_capture, refoot
@@ -28,13 +29,14 @@ from .jobs import ConvertJob, InverseJob
 from .record import RunRecord, result_folder, write_record
 
 
-def run(job: ConvertJob | InverseJob, out, *, overwrite: bool = False) -> RunRecord:
+def run(job: ConvertJob | InverseJob, out, *, overwrite: bool = False,
+        events: SolverEvents | None = None) -> RunRecord:
     """Do ``job`` and write its folder ``out``, all or nothing: an error or a
     signal leaves the previous result (or nothing) in ``out``; a run that
     does not converge keeps its last iterate, marked ``converged: false``,
     and raises :class:`~ocp.errors.SolveError` once it is in place."""
     with result_folder(out, overwrite=overwrite) as folder:
-        record = run_in(job, folder.path)
+        record = run_in(job, folder.path, events=events)
     record = record.moved(Path(out))
     if not record.converged:
         what = "conversion" if isinstance(job, ConvertJob) else "inverse solve"
@@ -44,15 +46,20 @@ def run(job: ConvertJob | InverseJob, out, *, overwrite: bool = False) -> RunRec
     return record
 
 
-def run_in(job: ConvertJob | InverseJob, folder) -> RunRecord:
+def run_in(job: ConvertJob | InverseJob, folder, *, events: SolverEvents | None = None) -> RunRecord:
     """Do ``job`` and write its files into the empty ``folder`` (made if
-    missing), converged or not (:attr:`RunRecord.converged` says)."""
+    missing), converged or not (:attr:`RunRecord.converged` says).  IPOPT's
+    own output goes to the folder's ``solver.log`` and on to ``events``
+    (a display)."""
+    if not isinstance(job, (ConvertJob, InverseJob)):
+        raise TypeError(f"not a job: {job!r}")
     Path(folder).mkdir(parents=True, exist_ok=True)
-    if isinstance(job, ConvertJob):
-        return _convert(job, Path(folder))
-    if isinstance(job, InverseJob):
-        return _inverse(job, Path(folder))
-    raise TypeError(f"not a job: {job!r}")
+    with SolverLog(Path(folder) / SOLVER_LOG, target=events) as log:
+        if isinstance(job, ConvertJob):
+            record = _convert(job, Path(folder), log)
+        else:
+            record = _inverse(job, Path(folder), log)
+    return replace(record, files=record.files + (Path(folder) / SOLVER_LOG,))
 
 
 def changed_capture(job, *, detect: bool = True) -> tuple[ChangedBody, Capture]:
@@ -83,11 +90,11 @@ def convert_problem(job: ConvertJob) -> tuple[ChangedBody, Capture, ConversionPr
     return changed, cap, problem
 
 
-def _convert(job: ConvertJob, out: Path) -> RunRecord:
+def _convert(job: ConvertJob, out: Path, events: SolverEvents) -> RunRecord:
     wall0 = time.perf_counter()
     changed, cap, problem = convert_problem(job)
     notes = list(cap.notes)
-    sol, _ = solve_problem(problem)
+    sol, _ = solve_problem(problem, events=events)
     init = sol.stats.get("initial_point")
     if init and init["status"] not in SUCCESS:
         notes.append(f"the initial {init['method']} solve (the starting point) ended with {init['status']}")
@@ -115,7 +122,7 @@ def _external_loads(model, loads_file, times):
     return tuple(load.body for load in loads), loads
 
 
-def _inverse(job: InverseJob, out: Path) -> RunRecord:
+def _inverse(job: InverseJob, out: Path, events: SolverEvents) -> RunRecord:
     wall0 = time.perf_counter()
     if job.options.solver.method != "ipopt":
         raise OcpError("inverse mode solves with IPOPT; solver.method 'bfgs' is for 'ocp convert'",
@@ -148,8 +155,8 @@ def _inverse(job: InverseJob, out: Path) -> RunRecord:
         ev = loads_file.evaluate(spline.t0 + tr.s * spline.duration)
         ext = np.vstack([np.vstack([ev[ld.name].force.T, ev[ld.name].point.T, ev[ld.name].torque.T])
                          for ld in loads])
-    solver = IpoptSolver(tr)
-    sol = solver.solve(fix_motion=True, ext=ext, mode="inverse").solution
+    solver = IpoptSolver(tr, events=events)
+    sol = solver.solve(fix_motion=True, ext=ext, mode="inverse", title="inverse: the captured motion held").solution
     sol.stats["build_s"] = solver.build_s
     extra = {"wall_total_s": time.perf_counter() - wall0, "model_source": job.model_source,
              "external_loads": str(loads_file.source) if loads_file else None,

@@ -41,6 +41,7 @@ from ..convert.solve import SUCCESS, solve_from_start
 from ..convert.transcription import BSplineCollocation
 from ..errors import OcpError, SolveError
 from ..io import atomic_write_bytes, atomic_write_text, check_output_dir, prepare_output_dir
+from ..io.solver_log import SOLVER_LOG, SolverEvents, SolverLog
 from ..model.native import dumps_model
 from ..physics.fatigue import FatigueModel, FatigueOptions
 from .jobs import SeriesJob
@@ -150,8 +151,10 @@ def _entry(i: int, sol: Solution, fatigue_scale, state, wall: float) -> dict:
     return entry
 
 
-def _write_rep(out: Path, i: int, sol: Solution, problem, scale, extra: dict, notes, effector: str | None = None) -> None:
-    """The repetition's run folder, written beside it and renamed into place."""
+def _write_rep(out: Path, i: int, sol: Solution, problem, scale, extra: dict, notes, effector: str | None = None,
+               log: str = "") -> None:
+    """The repetition's run folder (``log``: its part of the series'
+    solver.log), written beside it and renamed into place."""
     final = out / rep_name(i)
     tmp = out / f".{rep_name(i)}.partial"
     for d in (tmp, final):
@@ -160,6 +163,7 @@ def _write_rep(out: Path, i: int, sol: Solution, problem, scale, extra: dict, no
     model = replace(problem.model, muscles=tuple(replace(m, max_force_scale=float(s))
                                                  for m, s in zip(problem.model.muscles, scale)))
     write_record(tmp, sol, replace(problem, model=model), extra, notes, effector=effector)
+    atomic_write_text(tmp / SOLVER_LOG, log)
     tmp.rename(final)
 
 
@@ -220,20 +224,24 @@ def _advance(model: FatigueModel, state, sol: Solution, rest_s: float) -> np.nda
 
 
 def run_series(job: SeriesJob, out, *, resume: bool = False, overwrite: bool = False,
-               progress: Progress | None = None) -> SeriesRecord:
+               progress: Progress | None = None, events: SolverEvents | None = None) -> SeriesRecord:
     """Do the series ``job`` into the folder ``out`` (module doc).
 
     ``resume`` continues after the last checkpointed repetition of a series
     of the same job in ``out`` (or starts one when there is none) and ends
     with the result the uninterrupted series gives; ``overwrite`` replaces a
     series there.  ``progress(i, total, entry)`` is called after each
-    repetition.  Repetitions that do not converge keep their last iterate
+    repetition.  IPOPT's output goes to the series' ``solver.log`` (a
+    section per repetition; each kept repetition's folder holds its own
+    part) and on to ``events``.  Repetitions that do not converge keep their last iterate
     (marked ``converged: false``), the series goes on from it, and a
     :class:`~ocp.errors.SolveError` naming them is raised at the end."""
     out = Path(out)
     report = check_series(job)
     if resume and overwrite:
         raise OcpError("--resume and --overwrite exclude each other", source=out)
+    if resume and out.is_dir() and [p.name for p in out.iterdir()] == [SOLVER_LOG]:
+        (out / SOLVER_LOG).unlink()       # interrupted in its first repetition: it starts again
     check_output_dir(out, overwrite=overwrite, resume=resume, marker=SERIES)
     wall0 = time.perf_counter()
     changed, cap, problem = convert_problem(job.convert)   # body and motion checks, before any solve
@@ -257,6 +265,7 @@ def run_series(job: SeriesJob, out, *, resume: bool = False, overwrite: bool = F
     out = prepare_output_dir(out, overwrite=overwrite, resume=resume, marker=SERIES)
     if checkpoint is None:
         _clear(out)
+        (out / SOLVER_LOG).unlink(missing_ok=True)
         done, state, warm, entries = 0, fatigue.initial_state(len(muscles)), None, []
     else:
         meta, state, warm = checkpoint
@@ -277,12 +286,23 @@ def run_series(job: SeriesJob, out, *, resume: bool = False, overwrite: bool = F
                                   "repetition (the body changes' own scales multiply it)"}
     if checkpoint is not None:   # series.json may lag the checkpoint by one repetition
         _write_series(out, doc, entries, done, _final(fatigue, state))
+    log = SolverLog(out / SOLVER_LOG, target=events)
+    try:
+        return _repeat(job, out, problem, changed, cap, fatigue, state, warm, entries, done, report,
+                       fingerprint, doc, log, progress, wall0, muscles)
+    finally:
+        log.close()
+
+
+def _repeat(job, out, problem, changed, cap, fatigue, state, warm, entries, done, report, fingerprint,
+            doc, log, progress, wall0, muscles) -> SeriesRecord:
     tr = BSplineCollocation(problem)
-    solver = IpoptSolver(tr)
+    solver = IpoptSolver(tr, events=log)
     body_scale = tr.muscle_scales()
     notes = list(cap.notes)
     sol = None
     for i in range(done + 1, job.repetitions + 1):
+        log.mark(f"repetition {i} of {job.repetitions}")
         t0 = time.perf_counter()
         fatigue_scale = np.asarray(fatigue.force_scale(state), float)
         scale = body_scale * fatigue_scale
@@ -302,7 +322,7 @@ def run_series(job: SeriesJob, out, *, resume: bool = False, overwrite: bool = F
                  "model_source": job.convert.model_source, "body_changes": changed.record,
                  "series": {"repetition": i, "of": job.repetitions, "fatigue": fatigue.settings(),
                             "fatigue_force_scale": entry["force_scale"]}}
-        _write_rep(out, i, sol, problem, scale, extra, rep_notes, job.convert.effector)
+        _write_rep(out, i, sol, problem, scale, extra, rep_notes, job.convert.effector, log.since_mark())
         # The previous repetition's folder was kept to look at while this
         # one ran; unless reported, it goes now (resume needs only the
         # checkpoint).

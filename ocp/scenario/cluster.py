@@ -14,6 +14,9 @@ from typing import Callable
 
 from ..errors import OcpError
 
+#: The workers' preload (Ctrl-C is the command's: ocp/scenario/worker_setup.py).
+WORKER_SETUP = "ocp.scenario.worker_setup"
+
 
 def _client(scheduler: str, workers: int | None, n_runs: int):
     # dask loads only when a sweep runs on it (start-up time of every other command)
@@ -23,7 +26,7 @@ def _client(scheduler: str, workers: int | None, n_runs: int):
         # One thread per worker: a conversion is single-threaded (BLAS pinned), so
         # processes, not threads, run runs side by side.
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               dashboard_address=None)
+                               dashboard_address=None, preload=[WORKER_SETUP])
         return Client(cluster), cluster
     try:
         return Client(scheduler, timeout="10s"), None

@@ -379,8 +379,10 @@ def _on_dask(loaded, plans, out, progress, argv, resume, scheduler, workers) -> 
     try:
         results = run_on_dask(remote_one, tasks, scheduler=scheduler, workers=workers, on_done=done)
     except KeyboardInterrupt:
-        progress(f"[{loaded.name}] interrupted; 'ocp run {loaded.path} --out {out} --resume' "
-                 "keeps the finished runs and does the rest")
+        kept = sum(_finished(plan[2]) for plan in plans)
+        progress(f"[{loaded.name}] interrupted with {kept} of {len(plans)} runs finished (the others "
+                 f"leave no result folder); 'ocp run {loaded.path} --out {out} --resume' keeps the "
+                 "finished runs and does the rest")
         raise
     for outcome, _ in results:
         if outcome is not None:

@@ -51,7 +51,7 @@ def test_convert_writes_a_result_folder(kick_run):
     assert sorted(p.name for p in out.iterdir()) == [
         ".ocp-run.json", "activations.sto", "balance.sto", "ground_reactions.mot", "ground_reactions.xml",
         "metrics.json", "model.json", "motion.mot", "muscle_forces.sto", "options.yaml",
-        "problem.json", "solution", "tau_ext.sto"]
+        "problem.json", "solution", "solver.log", "tau_ext.sto"]
     assert sorted(p.name for p in (out / "solution").iterdir()) == ["solution.json", "solution.npz"]
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["converged"] is True

@@ -95,7 +95,7 @@ def test_load_rejects_a_folder_that_is_not_a_solution(tmp_path):
 def test_result_folder_holds_every_file(converted):
     assert sorted(p.name for p in converted.iterdir()) == [   # no contact points: no ground reactions
         ".ocp-run.json", "activations.sto", "balance.sto", "metrics.json", "model.json", "motion.mot", "muscle_forces.sto", "options.yaml",
-        "problem.json", "solution", "tau_ext.sto"]
+        "problem.json", "solution", "solver.log", "tau_ext.sto"]
     assert sorted(p.name for p in (converted / "solution").iterdir()) == ["solution.json", "solution.npz"]
 
 
@@ -116,7 +116,7 @@ def test_metrics_json_is_written_last_with_the_documented_keys(converted):
     last = (converted / "metrics.json").stat().st_mtime_ns
     # (the manifest is written after them all, when the folder is committed)
     others = [p for p in converted.rglob("*") if p.is_file() and p.name not in ("metrics.json", MANIFEST)]
-    assert len(others) == 10   # with the OpenSim tables (ocp.study.opensim_files)
+    assert len(others) == 11   # with the OpenSim tables (ocp.study.opensim_files) and solver.log
     assert all(p.stat().st_mtime_ns <= last for p in others)
     manifest = read_manifest(converted)
     assert manifest["state"] == "complete" and "metrics.json" in manifest["files"]

@@ -84,7 +84,7 @@ class Progress:
             print(line, file=self.stream, flush=True)
 
     # -- the live status (a terminal) -------------------------------------
-    def _refresh(self) -> None:
+    def _refresh(self, force: bool = False) -> None:
         if self._console is None:
             return
         text = "\n".join(t for t in (self._solve, self._overall) if t)
@@ -98,8 +98,9 @@ class Progress:
         else:
             # drawn now if the last drawing is old (a fast solve shows too), else at the next tick
             now = time.perf_counter()
-            self._live.update(Text(text), refresh=now - self._drawn > 0.1)
-            if now - self._drawn > 0.1:
+            draw = force or now - self._drawn > 0.1
+            self._live.update(Text(text), refresh=draw)
+            if draw:
                 self._drawn = now
 
     def overall(self, text: str) -> None:
@@ -139,7 +140,7 @@ class _SolveDisplay(SolverEvents):
         self._last = None
         if self.p.tty:
             self.p._solve = f"[{self.title}] {title}: starting"
-            self.p._refresh()
+            self.p._refresh(force=True)
 
     def iteration(self, it):
         self._last = it
@@ -159,4 +160,4 @@ class _SolveDisplay(SolverEvents):
                f"({time.perf_counter() - self._t0:.1f} s)")
         if self.p.tty:
             self.p._solve = ""
-            self.p._refresh()
+            self.p._refresh(force=True)

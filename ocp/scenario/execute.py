@@ -186,11 +186,11 @@ def _one(loaded: Loaded, point: Point, model, target: Path, hashes: dict, progre
     try:
         events = progress.solver_events(point.title)
         if s.series:
-            first = []
+            done_here = []          # repetitions solved by this process (a resumed series)
 
             def each(i, total, entry):
-                first.append(i)
-                eta = (time.perf_counter() - t1) / len(first) * (total - i)
+                done_here.append(i)
+                eta = (time.perf_counter() - t1) / len(done_here) * (total - i)
                 progress.overall(f"[{point.title}] repetition {i}/{total}: converged={entry.get('converged')} "
                                  f"{entry.get('iterations')} iterations, {eta_text(eta)}")
             series_module().run_series(job, staging / "series", resume=resume_series, progress=each,

@@ -148,7 +148,7 @@ class _SolveDisplay(SolverEvents):
         text = f"[{self.title}] {self.solve}: {iteration_text(it)}"
         if self.p.tty:
             self.p._solve = f"{text} ({now - self._t0:.0f} s)"
-            self.p._refresh()
+            self.p._refresh(force=it.index == 0)      # each solve's start is drawn, however fast
         elif self.p.verbose or self._last_line == 0.0 or now - self._last_line >= PLAIN_EVERY_S:
             self._last_line = now
             self.p._say(f"{_clock()} {text}")

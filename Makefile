@@ -15,8 +15,11 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(BIN)/python -m ocp.demo
 
+# Two workers (pytest-xdist), a test file to a worker, each converting on one
+# thread (tests/conftest.py sets OCP_THREADS=1 in the workers): most of the
+# suite is one thread of Python, and the machines have two cores.
 test: $(STAMP)
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n 2 --dist loadfile
 
 bench: $(STAMP)
 	$(BIN)/python -m bench

@@ -12,6 +12,12 @@ from pathlib import Path
 
 import pytest
 
+# pytest-xdist runs two workers side by side on two cores: each converts on one
+# thread (ocp/convert/assembly.py reads OCP_THREADS when ocp is imported, after
+# this file), and the commands the tests start inherit it.
+if os.environ.get("PYTEST_XDIST_WORKER"):
+    os.environ.setdefault("OCP_THREADS", "1")
+
 PROJECT = Path(__file__).resolve().parents[1]
 SHARED = Path(os.environ.get("OCP_SHARED", PROJECT.parent / "shared"))
 

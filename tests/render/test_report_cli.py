@@ -90,7 +90,7 @@ def test_report_opens_in_headless_chromium(rendered, tmp_path):
                         "--disable-background-networking", "--disable-component-update", "--disable-sync",
                         "--no-first-run", f"--user-data-dir={profile}", "--window-size=1280,1400",
                         "--hide-scrollbars", f"--screenshot={shot}", (folder / "report.html").as_uri()],
-                       capture_output=True, timeout=120, check=False)
+                       capture_output=True, timeout=300, check=False)
     finally:
         shutil.rmtree(profile, ignore_errors=True)
     img = iio.imread(shot)[..., :3]
@@ -118,7 +118,7 @@ def _chromium_shot_url(url: str, shot: Path, size=(1280, 1400), extra=()):
                         "--disable-background-networking", "--disable-component-update", "--disable-sync",
                         "--no-first-run", f"--user-data-dir={profile}", f"--window-size={size[0]},{size[1]}",
                         "--hide-scrollbars", *extra, f"--screenshot={shot}", url],
-                       capture_output=True, timeout=120, check=False)
+                       capture_output=True, timeout=300, check=False)
     finally:
         shutil.rmtree(profile, ignore_errors=True)
     return iio.imread(shot)[..., :3]

@@ -33,31 +33,35 @@ def objective_density(pt, goals) -> ca.SX:
     return pt.weight * (sum(terms[1:], terms[0]) if terms else ca.SX(0))
 
 
-def point_functions(tr, goals=None) -> dict:
+def point_functions(tr, goals=None, *, hessian: str | None = None, only_hessian: bool = False) -> dict:
     """One point's g (all rows of every constraint), φ and their derivatives,
-    as SX Functions of (y, pp); ``goals`` defaults to the problem's."""
+    as SX Functions of (y, pp); ``goals`` defaults to the problem's,
+    ``hessian`` ("exact" or "gauss-newton") to the solver options'.
+    ``only_hessian``: the Hessian block alone."""
     goals = tr.goals if goals is None else goals
+    hessian = hessian or tr.problem.options.solver.hessian
     y, pp = tr.space.symbols()
     pt = tr.space.point(y, pp)
     g = ca.vertcat(*[c.rows(pt) for c in tr.constraints])
     phi = objective_density(pt, goals)
     sf = ca.SX.sym("sigma_f")
     mu = ca.SX.sym("mu", g.numel())
-    if tr.problem.options.solver.hessian == "gauss-newton":
+    if hessian == "gauss-newton":
         keep = ca.DM(np.concatenate([np.full(c.size(tr), 1.0 if c.gauss_newton_curvature else 0.0)
                                      for c in tr.constraints]))
         lag = sf * phi + ca.dot(keep * mu, g)
     else:
         lag = sf * phi + ca.dot(mu, g)
     hess, grad = ca.hessian(lag, y)
-    return {
+    out = {"H": ca.Function("point_H", [y, pp, sf, mu], [hess, grad]), "n_g": g.numel()}
+    if only_hessian:
+        return out
+    return dict(out, **{
         "F": ca.Function("point_F", [y, pp], [g, phi]),
         "J": ca.Function("point_J", [y, pp], [ca.jacobian(g, y)]),
         "grad": ca.Function("point_grad", [y, pp], [ca.gradient(phi, y)]),
-        "H": ca.Function("point_H", [y, pp, sf, mu], [hess, grad]),
         "phi": ca.Function("point_phi", [y, pp], [phi]),
-        "n_g": g.numel(),
-    }
+    })
 
 
 def map_points(tr, fn: ca.Function) -> ca.Function:
@@ -119,29 +123,54 @@ def assemble(tr) -> dict:
     Jblk = ca.diagcat(*ca.horzsplit(JG, ny))
     jac_g = ca.vertcat(ca.mtimes(Jblk, S)[sel, :], ca.jacobian(g_glob, x))
     grad_f = ca.mtimes(S.T, ca.vec(GPHI))
+    if f_end is not None:
+        grad_f = grad_f + ca.gradient(f_end, x)
+    funcs = {
+        "grad_f": ca.Function("nlp_grad_f", [x, p], [f, grad_f], ["x", "p"], ["f", "grad_f_x"]),
+        "jac_g": ca.Function("nlp_jac_g", [x, p], [g, jac_g], ["x", "p"], ["g", "jac_g_x"]),
+        "hess_lag": _hessian_of_lagrangian(tr, pw["H"], x, p, parts, Y, PP, S, sel, ng, f_end, g_glob),
+    }
+    return {"x": x, "p": p, "f": f, "g": g, "lbg": lbg, "ubg": ubg, "derivatives": funcs,
+            "report": report_function(tr, x, p, Y, PP, parts)}
+
+
+def _hessian_of_lagrangian(tr, point_H, x, p, parts, Y, PP, S, sel, ng, f_end, g_glob) -> ca.Function:
+    """IPOPT's hess_lag: the points' blocks by the chain rule through y(x),
+    plus the terminal goals' and the global rows' curvature."""
+    N, ny = tr.N, tr.ny
     lam_f = ca.MX.sym("lam_f")
-    lam_g = ca.MX.sym("lam_g", g.numel())
+    lam_g = ca.MX.sym("lam_g", len(sel) + g_glob.numel())
     # The selected rows' multipliers back on their points.
     P = ca.DM.triplet(sel, list(range(len(sel))), ca.DM.ones(len(sel)), ng * N, len(sel))
     mu_full = ca.mtimes(P, lam_g[:len(sel)])
-    HL, GL = map_points(tr, pw["H"])(Y, PP, ca.repmat(lam_f, 1, N), ca.reshape(mu_full, ng, N))
+    HL, GL = map_points(tr, point_H)(Y, PP, ca.repmat(lam_f, 1, N), ca.reshape(mu_full, ng, N))
     Hblk = ca.diagcat(*ca.horzsplit(HL, ny))
+    vecY = ca.vec(Y)
     gl = ca.MX.sym("gl", ny * N)
     second = ca.Function("second_order", [x, gl], [ca.hessian(ca.dot(gl, vecY), x)[0]])
     H = ca.mtimes([S.T, Hblk, S]) + second(x, ca.vec(GL))
     if f_end is not None:
-        grad_f = grad_f + ca.gradient(f_end, x)
         H = H + lam_f * ca.hessian(f_end, x)[0]
     if g_glob.numel():
         H = H + ca.hessian(ca.dot(lam_g[len(sel):], g_glob), x)[0]
-    funcs = {
-        "grad_f": ca.Function("nlp_grad_f", [x, p], [f, grad_f], ["x", "p"], ["f", "grad_f_x"]),
-        "jac_g": ca.Function("nlp_jac_g", [x, p], [g, jac_g], ["x", "p"], ["g", "jac_g_x"]),
-        "hess_lag": ca.Function("nlp_hess_l", [x, p, lam_f, lam_g], [ca.triu(H)],
-                                ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"]),
-    }
-    return {"x": x, "p": p, "f": f, "g": g, "lbg": lbg, "ubg": ubg, "derivatives": funcs,
-            "report": report_function(tr, x, p, Y, PP, parts)}
+    return ca.Function("nlp_hess_l", [x, p, lam_f, lam_g], [ca.triu(H)],
+                       ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
+
+
+def gauss_newton_hessian(tr) -> ca.Function:
+    """hess_lag with the Gauss–Newton Hessian (the dynamics rows'
+    curvature dropped; ocp.convert.options.SolverOptions.hessian) of the
+    NLP ``tr.nlp``, whatever Hessian its options name: a warm-started
+    re-solve can use it (ocp.convert.ipopt.IpoptSolver, ``warm_hessian``)."""
+    pw = point_functions(tr, hessian="gauss-newton", only_hessian=True)
+    x = ca.MX.sym("x", tr.layout.n)
+    p = ca.MX.sym("p", tr.p_layout.n)
+    Y, PP, parts = tr.x_local_vectors(x, p)
+    S = ca.jacobian(ca.vec(Y), x)
+    g_glob = ca.vertcat(*[c.rows(tr, parts) for c in tr.global_constraints]) if tr.global_constraints \
+        else ca.MX(0, 1)
+    return _hessian_of_lagrangian(tr, pw["H"], x, p, parts, Y, PP, S, _selection(tr, pw["n_g"]), pw["n_g"],
+                                  terminal_expr(tr, parts), g_glob)
 
 
 def report_function(tr, x, p, Y, PP, parts) -> ca.Function:
@@ -163,9 +192,12 @@ def report_function(tr, x, p, Y, PP, parts) -> ca.Function:
         goal_values.append(v if t is None else v + t)
     yv = tr.y_layout.blocks
     q = {b.name: Y[tr.y_layout.slice(b.name), :] for b in yv if b.name in ("q", "qd", "qdd")}
-    states = [parts[s.name] for s in tr.states]
+    # Each state at the points, and at the motion's end (on Gauss points the
+    # last span boundary, which is no point: a series carries it on).
+    states = [parts[s.name] for s in tr.states] + [end.final[s.name] for s in tr.states]
+    state_names = [f"state_{s.name}" for s in tr.states] + [f"state_{s.name}_end" for s in tr.states]
     return ca.Function("report", [x, p],
                        list(values[:len(outs)]) + [q["q"], q["qd"], q["qdd"], tr.T_capture * parts["T"]]
                        + states + goal_values,
-                       ["x", "p"], names + ["q", "qd", "qdd", "T"] + [f"state_{s.name}" for s in tr.states]
+                       ["x", "p"], names + ["q", "qd", "qdd", "T"] + state_names
                        + [f"goal_{gl.name}" for gl in tr.goals])

@@ -19,6 +19,7 @@ import numpy as np
 from ..blas_threads import pin_casadi_blas
 from ..io import signals
 from ..numerics.interrupt import stop_callback
+from .assembly import gauss_newton_hessian
 from .options import SolverOptions
 from .report import build_solution
 from .solution import Solution
@@ -42,7 +43,16 @@ class Solved(NamedTuple):
 
 
 class IpoptSolver:
-    def __init__(self, tr: BSplineCollocation, options: SolverOptions | None = None):
+    """``warm_hessian`` "gauss-newton": the warm-started solves (those given
+    multipliers) use the Gauss–Newton Hessian (:func:`.assembly.gauss_newton_hessian`)
+    where the options ask for the exact one — the same NLP and the same
+    solutions to the tolerance, each iteration cheaper (a fatigue series'
+    re-solves; measured in docs/fatigue.md).  Ignored unless the options'
+    Hessian is "exact" and the objective "tracking" (Gauss–Newton needs the
+    tracking terms' curvature)."""
+
+    def __init__(self, tr: BSplineCollocation, options: SolverOptions | None = None, *,
+                 warm_hessian: str | None = None):
         self.tr = tr
         self.options = options or tr.problem.options.solver
         t0 = time.perf_counter()
@@ -98,6 +108,8 @@ class IpoptSolver:
                                      warm_start_slack_bound_push=1e-9,
                                      warm_start_slack_bound_frac=1e-9,
                                      warm_start_mult_bound_push=1e-9))
+        if warm_hessian == "gauss-newton" and o.hessian == "exact" and tr.problem.options.objective == "tracking":
+            warm["hess_lag"] = gauss_newton_hessian(tr)
         self.warm_solver = ca.nlpsol("conversion_warm", "ipopt", problem, warm)
         self.build_s = time.perf_counter() - t0
 

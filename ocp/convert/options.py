@@ -13,6 +13,7 @@ from typing import Literal
 from ..config import from_dict, load_yaml, to_dict
 from ..errors import ScenarioError
 from ..motion.contacts import ContactDetection
+from ..physics.fatigue.options import MotionFatigueOptions
 from .goals import GOALS
 
 
@@ -279,7 +280,10 @@ class ConversionOptions:
     regularisers at their tracking-objective sizes relative to J): presets
     that expand into goal lists (:mod:`ocp.convert.goals.presets`).
     ``goals`` adds goals by name, or changes a preset goal's weight, e.g.
-    ``goals: {effort: 1.0e-3}`` beside the paper's J."""
+    ``goals: {effort: 1.0e-3}`` beside the paper's J.  ``fatigue`` (null:
+    none) makes the chosen muscles fatigue while the motion runs, a state of
+    the NLP that scales their maximum force (ocp.convert.states.fatigue;
+    docs/fatigue.md, "Fatigue inside the motion")."""
     objective: Literal["tracking", "paper"] = "tracking"
     weights: Weights = field(default_factory=Weights)
     transcription: TranscriptionOptions = field(default_factory=TranscriptionOptions)
@@ -287,6 +291,7 @@ class ConversionOptions:
     muscles: MuscleOptions = field(default_factory=MuscleOptions)
     solver: SolverOptions = field(default_factory=SolverOptions)
     goals: dict[str, float] = field(default_factory=dict)
+    fatigue: MotionFatigueOptions | None = None
 
     def __post_init__(self):
         for name, weight in self.goals.items():

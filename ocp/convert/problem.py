@@ -21,6 +21,7 @@ from ..motion.bspline import SplineTrajectory
 from ..motion.contacts import ContactPhase
 from ..physics.dynamics import Spring
 from .options import ConversionOptions
+from .states.fatigue import FatigueState
 
 
 #: How far from the ground plane a footprint (a contact point on the ground)
@@ -105,6 +106,8 @@ class ConversionProblem:
         g = np.asarray(self.gravity_vector, float)
         if g.shape != (3,) or not np.all(np.isfinite(g)):
             raise OcpError("gravity must be three finite numbers", source=src)
+        if self.options.fatigue is not None:   # selectors and initial state against the model
+            FatigueState(self.options.fatigue).check(self.model)
         return self
 
     def with_model(self, model: Model) -> "ConversionProblem":

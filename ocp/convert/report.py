@@ -32,6 +32,7 @@ def build_solution(tr, x: np.ndarray, p: np.ndarray, **meta) -> Solution:
     objective.update({g.name: float(v[f"goal_{g.name}"].squeeze()) for g in tr.goals})
     sk = tr.sk
     states = {s.name: v[f"state_{s.name}"].T for s in tr.states}
+    states.update({f"{s.name}_end": v[f"state_{s.name}_end"].T for s in tr.states})
     return Solution(
         coordinates=sk.coordinates, rotational=tuple(bool(r) for r in tr.rotational),
         root=tuple(bool(r) for r in tr.root), muscles=tr.model.muscle_names,

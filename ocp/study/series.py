@@ -100,6 +100,10 @@ def check_series(job: SeriesJob) -> tuple[int, ...]:
     if options.solver.method != "ipopt":
         raise OcpError("a repetition series solves with IPOPT (warm starts); solver.method "
                        f"'{options.solver.method}' is for single conversions", where="solver.method")
+    if options.fatigue is not None:
+        raise OcpError("the series integrates fatigue between repetitions; fatigue inside the motion "
+                       "(the options' fatigue section) is for single conversions: leave it out",
+                       where="fatigue")
     if not any(g.name == SHARING_GOAL and g.weight > 0 for g in goals_of(options)):
         raise OcpError("a fatigue series needs a declared rule that shares force among the muscles: "
                        "objective 'tracking' with weights.effort > 0, or goals: {effort: WEIGHT}",
@@ -278,7 +282,10 @@ def run_series(job: SeriesJob, out, *, resume: bool = False, overwrite: bool = F
     if checkpoint is not None:   # series.json may lag the checkpoint by one repetition
         _write_series(out, doc, entries, done, _final(fatigue, state))
     tr = BSplineCollocation(problem)
-    solver = IpoptSolver(tr)
+    # The re-solves start next to their solution: Gauss–Newton iterations
+    # get there in about as many steps as exact ones, at half the cost each
+    # (docs/fatigue.md, "Speed"); repetition 1 is solved as ocp convert does.
+    solver = IpoptSolver(tr, warm_hessian="gauss-newton")
     body_scale = tr.muscle_scales()
     notes = list(cap.notes)
     sol = None
@@ -302,12 +309,18 @@ def run_series(job: SeriesJob, out, *, resume: bool = False, overwrite: bool = F
                  "model_source": job.convert.model_source, "body_changes": changed.record,
                  "series": {"repetition": i, "of": job.repetitions, "fatigue": fatigue.settings(),
                             "fatigue_force_scale": entry["force_scale"]}}
-        _write_rep(out, i, sol, problem, scale, extra, rep_notes, job.convert.effector)
-        # The previous repetition's folder was kept to look at while this
-        # one ran; unless reported, it goes now (resume needs only the
-        # checkpoint).
-        if entries and "run" in entries[-1] and entries[-1]["index"] not in report:
-            shutil.rmtree(out / entries[-1].pop("run"), ignore_errors=True)
+        # A run folder costs more than a warm re-solve (the OpenSim files
+        # and the task metrics; measured in docs/fatigue.md), so only the
+        # reported repetitions, the last one and any that did not converge
+        # get one; resume needs only the checkpoint.
+        if i in report or i == job.repetitions or not sol.converged:
+            _write_rep(out, i, sol, problem, scale, extra, rep_notes, job.convert.effector)
+            # the previous last folder (of a series extended on resume) goes
+            if entries and "run" in entries[-1] and entries[-1]["index"] not in report \
+                    and entries[-1]["converged"]:
+                shutil.rmtree(out / entries[-1].pop("run"), ignore_errors=True)
+        else:
+            entry.pop("run")
         entries.append(entry)
         _save_checkpoint(out, i, state, warm, entries, fingerprint)
         _write_series(out, doc, entries, i, _final(fatigue, state))

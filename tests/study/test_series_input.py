@@ -10,7 +10,7 @@ from ocp.convert.options import ConversionOptions
 from ocp.errors import OcpError
 from ocp.model import load_model
 from ocp.motion.source import MotionSpec
-from ocp.physics.fatigue import FatigueOptions
+from ocp.physics.fatigue import FatigueOptions, MotionFatigueOptions
 from ocp.study import series
 from ocp.study.jobs import ConvertJob, SeriesJob
 from ocp.study.series import run_series
@@ -50,6 +50,8 @@ def one_line(exc: OcpError) -> str:
      "body.springs[0].body: no body 'ankle_r' in model"),
     ({"options": ConversionOptions(objective="paper", goals={"effort": 0.0})},   # the preset's tie-break removed
      "goals: a fatigue series needs a declared rule that shares force among the muscles"),
+    ({"options": ConversionOptions(fatigue=MotionFatigueOptions())},   # fatigue counted twice
+     "fatigue: the series integrates fatigue between repetitions"),
 ])
 def test_bad_jobs_are_one_line_errors_before_any_solve(model, tmp_path, kwargs, expect):
     out = tmp_path / "series"

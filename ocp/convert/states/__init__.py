@@ -8,14 +8,19 @@ from __future__ import annotations
 
 from .activation import ActivationDynamics
 from .base import State, StateDynamics, StateQuadrature, clamp_start
+from .fatigue import FatigueState
 
-STATES: tuple[type[State], ...] = (ActivationDynamics,)
+# Order matters: a state's ``apply`` sees the inputs its predecessors set
+# (fatigue reads the activation that activation dynamics makes).
+STATES: tuple[type[State], ...] = (ActivationDynamics, FatigueState)
 
 
 def states_of(options, tr=None) -> tuple[State, ...]:
-    """The states the options ask for."""
-    return tuple(s for s in (k.from_options(options) for k in STATES) if s is not None)
+    """The states the options ask for (bound to the transcription ``tr``,
+    when given: :meth:`State.for_transcription`)."""
+    found = tuple(s for s in (k.from_options(options) for k in STATES) if s is not None)
+    return found if tr is None else tuple(s.for_transcription(tr) for s in found)
 
 
-__all__ = ["STATES", "ActivationDynamics", "State", "StateDynamics", "StateQuadrature", "clamp_start",
+__all__ = ["STATES", "ActivationDynamics", "FatigueState", "State", "StateDynamics", "StateQuadrature", "clamp_start",
            "states_of"]

@@ -42,6 +42,11 @@ class State:
         """The state as ``options`` (ConversionOptions) set it, or None."""
         return None
 
+    def for_transcription(self, tr) -> "State":
+        """The state bound to the transcription ``tr`` — e.g. with the model's
+        muscles its selectors name resolved — before any point is made."""
+        return self
+
     def size(self, tr) -> int:
         raise NotImplementedError
 

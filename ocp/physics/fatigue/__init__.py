@@ -13,11 +13,12 @@ by name.
 """
 from .base import FatigueModel, smooth_relu, smooth_step
 from .giat import GiatModel
-from .options import MODELS, PARAMETER_SETS, FatigueOptions, fatigue_model
+from .options import MODELS, PARAMETER_SETS, FatigueOptions, MotionFatigueOptions, fatigue_model
 from .parameters import (GIAT_SETS, THREE_COMPARTMENT_SETS, GiatParameters,
                          ThreeCompartmentParameters)
 from .three_compartment import ThreeCompartmentModel
 
-__all__ = ["FatigueModel", "GiatModel", "ThreeCompartmentModel", "FatigueOptions", "fatigue_model",
+__all__ = ["FatigueModel", "GiatModel", "ThreeCompartmentModel", "FatigueOptions", "MotionFatigueOptions",
+           "fatigue_model",
            "MODELS", "PARAMETER_SETS", "GIAT_SETS", "THREE_COMPARTMENT_SETS", "GiatParameters",
            "ThreeCompartmentParameters", "smooth_step", "smooth_relu"]

@@ -73,3 +73,46 @@ class FatigueOptions:
         else:
             settings["rest_activation"] = self.rest_activation
         return fatigue_model(self.model, **settings)
+
+
+@dataclass(frozen=True)
+class MotionFatigueOptions(FatigueOptions):
+    """Fatigue inside one motion, as a state of the NLP (the conversion
+    options' ``fatigue`` section; ocp.convert.states.fatigue).  The model's
+    keys are :class:`FatigueOptions`'; ``rest_s`` belongs to a series and
+    must stay 0 here.
+
+    muscles: selectors (names, groups, globs; ocp.body.selectors) of the
+        muscles that carry a fatigue state; empty: every muscle.
+    initial: the state at the motion's start: null for rested, or the
+        model's state variables (Giat: [pH]; 3CC-r: [active, fatigued]) for
+        every chosen muscle, or all of them muscle by muscle (state-major:
+        the first variable of each chosen muscle, then the second, ...).
+    """
+    muscles: tuple[str, ...] = ()
+    initial: tuple[float, ...] | None = None
+
+    def __post_init__(self):
+        super().__post_init__()
+        if self.rest_s != 0:
+            raise ValueError("rest_s is the rest between repetitions of a series; inside one motion "
+                             f"it must be 0, got {self.rest_s!r}")
+        if any(not isinstance(m, str) or not m for m in self.muscles):
+            raise ValueError(f"muscles must be a list of muscle names, groups or globs, got {list(self.muscles)!r}")
+        if self.initial is not None:
+            model = self.build()
+            values = list(self.initial)
+            if not values or any(isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)
+                                 for v in values):
+                raise ValueError(f"initial must be null (rested) or a list of numbers, got {values!r}")
+            if len(values) % model.n_states:
+                raise ValueError(f"initial must hold the {model.n_states} state variable(s) "
+                                 f"({', '.join(model.state_names)}), for all muscles or for each, "
+                                 f"got {len(values)} numbers")
+            lo, hi = model.bounds()
+            per_state = [values[i * len(values) // model.n_states:(i + 1) * len(values) // model.n_states]
+                         for i in range(model.n_states)]
+            for name, v, a, b in zip(model.state_names, per_state, lo, hi):
+                if min(v) < a or max(v) > b:
+                    raise ValueError(f"initial {name} must lie in [{a:.6g}, {b:.6g}] (the {model.name} "
+                                     f"state's range), got {v!r}")

@@ -10,11 +10,13 @@ from ocp.convert.problem import ContactPhase, ConversionProblem
 from ocp.convert.transcription import BSplineCollocation
 from ocp.model.types import (ContactPoint, CoordinateActuator, GeometryPath, Muscle, PathPoint)
 from ocp.motion.bspline import fit_trajectory
+from ocp.physics.fatigue import MotionFatigueOptions
 
 from .models import spatial_chain
 
 
-def small_problem(footprints="fixed", objective="tracking", activation_dynamics="none", points=None):
+def small_problem(footprints="fixed", objective="tracking", activation_dynamics="none", points=None,
+                  fatigue=None):
     model = spatial_chain()
     muscle = Muscle("m1", "Thelen2003Muscle", 800.0, 0.1, 0.25, 0.1, 10.0,
                     GeometryPath((PathPoint("o", "pelvis", (0.02, -0.05, 0.05)),
@@ -28,18 +30,24 @@ def small_problem(footprints="fixed", objective="tracking", activation_dynamics=
     q = 0.2 * np.sin(np.outer(t, np.arange(1, 11)) * 2.0) + 0.05
     cap = fit_trajectory(t, q, model.independent_coordinates, n_spans=4)
     opts = ConversionOptions(objective=objective, contact=ContactOptions(footprints=footprints),
-                             muscles=MuscleOptions(activation_dynamics=activation_dynamics))
+                             muscles=MuscleOptions(activation_dynamics=activation_dynamics), fatigue=fatigue)
     phases = (ContactPhase("heel", 0.0, 0.6, (0.1, 0.0, 0.05)), ContactPhase("toe", 0.3, 1.0, (0.2, 0.0, 0.0)))
     return BSplineCollocation(ConversionProblem(model, cap, contacts=phases, options=opts), points=points)
 
 
-@pytest.mark.parametrize("footprints, objective, dynamics, points", [
-    ("fixed", "tracking", "none", None), ("free", "paper", "none", None),
-    ("fixed", "tracking", "first-order", None), ("fixed", "tracking", "first-order", 9)])
-def test_custom_derivatives_match_automatic(footprints, objective, dynamics, points):
-    """Also with activation dynamics, whose quadrature rows (Gauss–Legendre
-    on Gauss points, trapezoidal on a uniform mesh) tie points together."""
-    tr = small_problem(footprints, objective, dynamics, points)
+FATIGUE = MotionFatigueOptions(sharpness=20.0)   # a soft switch, so that its curvature shows
+
+
+@pytest.mark.parametrize("footprints, objective, dynamics, points, fatigue", [
+    ("fixed", "tracking", "none", None, None), ("free", "paper", "none", None, None),
+    ("fixed", "tracking", "first-order", None, None), ("fixed", "tracking", "first-order", 9, None),
+    ("fixed", "tracking", "none", None, FATIGUE), ("fixed", "tracking", "first-order", None, FATIGUE),
+    ("fixed", "tracking", "none", None, MotionFatigueOptions(model="3cc-r", sharpness=20.0))])
+def test_custom_derivatives_match_automatic(footprints, objective, dynamics, points, fatigue):
+    """Also with activation dynamics and fatigue, whose quadrature rows
+    (Gauss–Legendre on Gauss points, trapezoidal on a uniform mesh) tie
+    points together; fatigue also scales the muscle force."""
+    tr = small_problem(footprints, objective, dynamics, points, fatigue)
     nlp = tr.nlp
     x, p, f, g = nlp["x"], nlp["p"], nlp["f"], nlp["g"]
     lam_f = ca.MX.sym("lf")
@@ -52,6 +60,8 @@ def test_custom_derivatives_match_automatic(footprints, objective, dynamics, poi
     for _ in range(2):
         xv = tr.initial_guess() + 0.05 * rng.standard_normal(tr.layout.n)
         xv[tr.layout.slice("T")] = 1.1
+        if fatigue is not None and fatigue.model == "giat":     # pH near the threshold's effect
+            xv[tr.layout.slice("fatigue")] = 6.9 + 0.1 * rng.standard_normal(tr.layout.block("fatigue").size)
         pv = tr.parameters() + 0.01 * rng.standard_normal(len(tr.parameters()))
         lf = 0.7
         lg = rng.standard_normal(g.numel())
@@ -95,3 +105,26 @@ def test_gauss_newton_hessian_is_the_exact_one_without_the_dynamics_curvature():
     lg2[:n_dyn] = rng.standard_normal(n_dyn)
     H3 = np.asarray(ca.densify(nlp["derivatives"]["hess_lag"](xv, pv, 0.7, lg2)))
     assert np.allclose(H3, H2, rtol=0, atol=0)
+
+
+@pytest.mark.parametrize("fatigue", [None, FATIGUE])
+def test_the_warm_solves_gauss_newton_hessian_is_the_gauss_newton_problems(fatigue):
+    """The series' warm re-solves use ``gauss_newton_hessian(tr)`` of the exact
+    problem: the same function as the Hessian a Gauss–Newton problem
+    assembles for itself."""
+    import dataclasses
+
+    from ocp.convert.assembly import gauss_newton_hessian
+    from ocp.convert.options import SolverOptions
+    tr = small_problem("fixed", "tracking", fatigue=fatigue)
+    opts = dataclasses.replace(tr.problem.options, solver=SolverOptions(hessian="gauss-newton"))
+    gn = BSplineCollocation(dataclasses.replace(tr.problem, options=opts))
+    rng = np.random.default_rng(5)
+    xv = tr.initial_guess() + 0.05 * rng.standard_normal(tr.layout.n)
+    pv = tr.parameters()
+    lg = rng.standard_normal(tr.nlp["g"].numel())
+    H = np.asarray(ca.densify(gauss_newton_hessian(tr)(xv, pv, 0.7, lg)))
+    H_gn = np.asarray(ca.densify(gn.nlp["derivatives"]["hess_lag"](xv, pv, 0.7, lg)))
+    H_exact = np.asarray(ca.densify(tr.nlp["derivatives"]["hess_lag"](xv, pv, 0.7, lg)))
+    assert np.allclose(H, H_gn, rtol=1e-12, atol=1e-12)
+    assert not np.allclose(H, H_exact, rtol=1e-3, atol=1e-6)     # it is not the exact one

@@ -104,7 +104,7 @@ class FatigueState(State):
     def derivative(self, pt):
         a = ca.vertcat(*[pt.activation[i] for i in self.indices])
         d = self.model.derivative(self._matrix(pt.state(self.name)), a.T)
-        return ca.reshape(d.T, -1, 1)
+        return self.options.time_scale * ca.reshape(d.T, -1, 1)
 
     def force_factor(self, pt):
         """Each muscle's factor on its maximum force (1 for the unchosen)."""

@@ -88,15 +88,21 @@ class MotionFatigueOptions(FatigueOptions):
         model's state variables (Giat: [pH]; 3CC-r: [active, fatigued]) for
         every chosen muscle, or all of them muscle by muscle (state-major:
         the first variable of each chosen muscle, then the second, ...).
+    time_scale: fatigue's clock runs this many times faster than the
+        motion's (1: as the model says); > 1 lets a short capture stand for a
+        long effort, e.g. 20 for a 1.5 s kick held as 30 s of work; 1 … 1000.
     """
     muscles: tuple[str, ...] = ()
     initial: tuple[float, ...] | None = None
+    time_scale: float = 1.0
 
     def __post_init__(self):
         super().__post_init__()
         if self.rest_s != 0:
             raise ValueError("rest_s is the rest between repetitions of a series; inside one motion "
                              f"it must be 0, got {self.rest_s!r}")
+        if not (math.isfinite(self.time_scale) and 1.0 <= self.time_scale <= 1000.0):
+            raise ValueError(f"time_scale must be between 1 and 1000, got {self.time_scale!r}")
         if any(not isinstance(m, str) or not m for m in self.muscles):
             raise ValueError(f"muscles must be a list of muscle names, groups or globs, got {list(self.muscles)!r}")
         if self.initial is not None:

@@ -2,8 +2,9 @@
 of the built-in front kick on the default model with the right leg's muscles
 at 30 % (so that the kick needs them near their limit and fatigue shows),
 Giat fatigue at threshold 0.5, 10 s of rest after each kick, the transcription of tests/physiology's
-series (knot spacing 0.12 s).  Prints the first solve (from the capture),
-the mean of the later warm-started ones, and the total.  Target: the 50
+series (knot spacing 0.12 s).  Prints the first solve (from the capture,
+exact Hessian), the mean of the later warm-started ones (Gauss–Newton
+Hessian) with their iterations, and the total.  Target: the 50
 kicks in under 60 s on 2 cores.
 """
 from __future__ import annotations

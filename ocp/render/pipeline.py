@@ -167,6 +167,6 @@ def render_series(folder: str | Path, out: str | Path, model=None, settings: Set
         page = build_report(runs[-1], [("Fatigue across repetitions", "fatigue.png", fatigue),
                                        ("Repetitions side by side", "panels.png", panels)],
                             notes=[f"fatigue series {folder}: {len(reps)} repetitions; this page's metrics are "
-                                   f"those of the last one ({reps[-1]['run']})"])
+                                   f"those of the last one kept ({kept[-1]['run']})"])
         figs.write_bytes("report.html", page.encode("utf-8"))
     return figs.written

@@ -8,15 +8,17 @@ motion's activations (exactly, :meth:`~ocp.physics.fatigue.FatigueModel.advance`
 and over the rest after it; the new force scales (the model's
 ``force_scale(state)`` times whatever scale the body changes set) are the
 NLP's muscle-scale parameters of the next repetition, which is re-solved
-warm-started from the previous one's point and multipliers.
+warm-started from the previous one's point and multipliers (with the
+Gauss–Newton Hessian: the same NLP, cheaper iterations).
 
 A series folder holds ``series.json`` (what the renderer reads: the muscles,
 and per repetition its force scales, fatigue state and metrics),
 ``checkpoint.npz`` (the fatigue state after the last finished repetition
 and that repetition's warm start) and the run folders ``rep-NNN/`` of the
-repetitions named in ``report`` plus the last finished one.  Each
-repetition ends by writing its run folder (into a hidden folder renamed
-into place), then the checkpoint, then ``series.json``, each atomically, so
+repetitions named in ``report``, the series' last one and any that did not
+converge.  Each repetition ends by writing its run folder where it gets one
+(into a hidden folder renamed into place), then the checkpoint, then
+``series.json``, each atomically, so
 that a killed series resumes from its last checkpoint on the very inputs
 the uninterrupted series used.
 """
@@ -309,7 +311,7 @@ def run_series(job: SeriesJob, out, *, resume: bool = False, overwrite: bool = F
                  "model_source": job.convert.model_source, "body_changes": changed.record,
                  "series": {"repetition": i, "of": job.repetitions, "fatigue": fatigue.settings(),
                             "fatigue_force_scale": entry["force_scale"]}}
-        # A run folder costs more than a warm re-solve (the OpenSim files
+        # A run folder costs nearly as much as a warm re-solve (the OpenSim files
         # and the task metrics; measured in docs/fatigue.md), so only the
         # reported repetitions, the last one and any that did not converge
         # get one; resume needs only the checkpoint.

@@ -20,6 +20,7 @@ from ..blas_threads import pin_casadi_blas
 from ..io import signals
 from ..io.solver_log import TABLE_PRINT_LEVEL, SolverEvents, captured
 from ..numerics.interrupt import stop_callback
+from .assembly import gauss_newton_hessian
 from .options import SolverOptions
 from .report import build_solution
 from .solution import Solution
@@ -43,8 +44,16 @@ class Solved(NamedTuple):
 
 
 class IpoptSolver:
+    """``warm_hessian`` "gauss-newton": the warm-started solves (those given
+    multipliers) use the Gauss–Newton Hessian (:func:`.assembly.gauss_newton_hessian`)
+    where the options ask for the exact one — the same NLP and the same
+    solutions to the tolerance, each iteration cheaper (a fatigue series'
+    re-solves; measured in docs/fatigue.md).  Ignored unless the options'
+    Hessian is "exact" and the objective "tracking" (Gauss–Newton needs the
+    tracking terms' curvature)."""
+
     def __init__(self, tr: BSplineCollocation, options: SolverOptions | None = None, *,
-                 events: SolverEvents | None = None):
+                 events: SolverEvents | None = None, warm_hessian: str | None = None):
         """``events``: where IPOPT's output goes while it solves (its lines
         and iterations, :mod:`ocp.io.solver_log`); IPOPT then prints at
         least its iteration table.  None: IPOPT prints at the options'
@@ -106,6 +115,8 @@ class IpoptSolver:
                                      warm_start_slack_bound_push=1e-9,
                                      warm_start_slack_bound_frac=1e-9,
                                      warm_start_mult_bound_push=1e-9))
+        if warm_hessian == "gauss-newton" and o.hessian == "exact" and tr.problem.options.objective == "tracking":
+            warm["hess_lag"] = gauss_newton_hessian(tr)
         self.warm_solver = ca.nlpsol("conversion_warm", "ipopt", problem, warm)
         self.build_s = time.perf_counter() - t0
 

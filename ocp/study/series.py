@@ -8,15 +8,17 @@ motion's activations (exactly, :meth:`~ocp.physics.fatigue.FatigueModel.advance`
 and over the rest after it; the new force scales (the model's
 ``force_scale(state)`` times whatever scale the body changes set) are the
 NLP's muscle-scale parameters of the next repetition, which is re-solved
-warm-started from the previous one's point and multipliers.
+warm-started from the previous one's point and multipliers (with the
+Gauss–Newton Hessian: the same NLP, cheaper iterations).
 
 A series folder holds ``series.json`` (what the renderer reads: the muscles,
 and per repetition its force scales, fatigue state and metrics),
 ``checkpoint.npz`` (the fatigue state after the last finished repetition
 and that repetition's warm start) and the run folders ``rep-NNN/`` of the
-repetitions named in ``report`` plus the last finished one.  Each
-repetition ends by writing its run folder (into a hidden folder renamed
-into place), then the checkpoint, then ``series.json``, each atomically, so
+repetitions named in ``report``, the series' last one and any that did not
+converge.  Each repetition ends by writing its run folder where it gets one
+(into a hidden folder renamed into place), then the checkpoint, then
+``series.json``, each atomically, so
 that a killed series resumes from its last checkpoint on the very inputs
 the uninterrupted series used.
 """
@@ -101,6 +103,10 @@ def check_series(job: SeriesJob) -> tuple[int, ...]:
     if options.solver.method != "ipopt":
         raise OcpError("a repetition series solves with IPOPT (warm starts); solver.method "
                        f"'{options.solver.method}' is for single conversions", where="solver.method")
+    if options.fatigue is not None:
+        raise OcpError("the series integrates fatigue between repetitions; fatigue inside the motion "
+                       "(the options' fatigue section) is for single conversions: leave it out",
+                       where="fatigue")
     if not any(g.name == SHARING_GOAL and g.weight > 0 for g in goals_of(options)):
         raise OcpError("a fatigue series needs a declared rule that shares force among the muscles: "
                        "objective 'tracking' with weights.effort > 0, or goals: {effort: WEIGHT}",
@@ -297,7 +303,10 @@ def run_series(job: SeriesJob, out, *, resume: bool = False, overwrite: bool = F
 def _repeat(job, out, problem, changed, cap, fatigue, state, warm, entries, done, report, fingerprint,
             doc, log, progress, wall0, muscles) -> SeriesRecord:
     tr = BSplineCollocation(problem)
-    solver = IpoptSolver(tr, events=log)
+    # The re-solves start next to their solution: Gauss–Newton iterations
+    # get there in about as many steps as exact ones, at half the cost each
+    # (docs/fatigue.md, "Speed"); repetition 1 is solved as ocp convert does.
+    solver = IpoptSolver(tr, events=log, warm_hessian="gauss-newton")
     body_scale = tr.muscle_scales()
     notes = list(cap.notes)
     sol = None
@@ -322,12 +331,18 @@ def _repeat(job, out, problem, changed, cap, fatigue, state, warm, entries, done
                  "model_source": job.convert.model_source, "body_changes": changed.record,
                  "series": {"repetition": i, "of": job.repetitions, "fatigue": fatigue.settings(),
                             "fatigue_force_scale": entry["force_scale"]}}
-        _write_rep(out, i, sol, problem, scale, extra, rep_notes, job.convert.effector, log.since_mark())
-        # The previous repetition's folder was kept to look at while this
-        # one ran; unless reported, it goes now (resume needs only the
-        # checkpoint).
-        if entries and "run" in entries[-1] and entries[-1]["index"] not in report:
-            shutil.rmtree(out / entries[-1].pop("run"), ignore_errors=True)
+        # A run folder costs nearly as much as a warm re-solve (the OpenSim files
+        # and the task metrics; measured in docs/fatigue.md), so only the
+        # reported repetitions, the last one and any that did not converge
+        # get one; resume needs only the checkpoint.
+        if i in report or i == job.repetitions or not sol.converged:
+            _write_rep(out, i, sol, problem, scale, extra, rep_notes, job.convert.effector, log.since_mark())
+            # the previous last folder (of a series extended on resume) goes
+            if entries and "run" in entries[-1] and entries[-1]["index"] not in report \
+                    and entries[-1]["converged"]:
+                shutil.rmtree(out / entries[-1].pop("run"), ignore_errors=True)
+        else:
+            entry.pop("run")
         entries.append(entry)
         _save_checkpoint(out, i, state, warm, entries, fingerprint)
         _write_series(out, doc, entries, i, _final(fatigue, state))

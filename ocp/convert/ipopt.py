@@ -18,13 +18,14 @@ import numpy as np
 
 from ..blas_threads import pin_casadi_blas
 from ..io import signals
-from ..numerics.interrupt import stop_callback
 from .options import SolverOptions
 from .report import build_solution
 from .solution import Solution
 from .transcription import BSplineCollocation
+from .watch import SolveWatch, WatchCallback, left_over
 
-_SUCCESS = {"Solve_Succeeded", "Solved_To_Acceptable_Level"}
+#: IPOPT's two, and the watch's feasible plateau (ocp.convert.watch.PlateauRule).
+_SUCCESS = {"Solve_Succeeded", "Solved_To_Acceptable_Level", "Feasible_Objective_Plateau"}
 START_MU_MAX = 1e-4   # IPOPT's mu_max for solves from a given start (see IpoptSolver)
 
 
@@ -72,8 +73,10 @@ class IpoptSolver:
             # neighbouring points only), and AMD orders it as well at less
             # cost (measurements: docs/conversion.md).
             ipopt["mumps_pivot_order"] = 0
-        # Ctrl-C / SIGTERM stop IPOPT through this callback (see ocp.numerics.interrupt).
-        self._stop = stop_callback(nlp["x"].numel(), nlp["g"].numel(), nlp["p"].numel())
+        # Ctrl-C / SIGTERM, and a solve that has stalled, stop IPOPT through
+        # this callback (ocp.convert.watch; CasADi does not own it: keep it).
+        self.watch = SolveWatch()
+        self._stop = WatchCallback(self.watch, nlp["x"].numel(), nlp["g"].numel(), nlp["p"].numel())
         opts = {"ipopt": ipopt, "print_time": False, "error_on_fail": False,
                 "iteration_callback": self._stop}
         opts.update(nlp["derivatives"])
@@ -115,6 +118,7 @@ class IpoptSolver:
             args["lam_x0"] = warm.lam_x
             args["lam_g0"] = warm.lam_g
             solver = self.warm_solver
+        self.watch.start(lbg, ubg)
         t0 = time.perf_counter()
         with signals.quiet():   # a signal stops IPOPT, then raises Interrupted here
             out = solver(**args)
@@ -141,6 +145,15 @@ class IpoptSolver:
         # weight × height, positions in m), so that nothing hides in it.
         stats["constraint_violation"] = float(max(np.max(lbg - g, initial=0.0), np.max(g - ubg, initial=0.0)))
         x = np.asarray(out["x"]).ravel()
+        status = {"stall": "Stalled", "plateau": "Feasible_Objective_Plateau"}.get(self.watch.stopped, status)
+        if status not in _SUCCESS and self.watch.stopped != "signal":
+            # One line for the user: why, and what is left (ocp.convert.watch).
+            last = self.watch.history[-1] if self.watch.history else None
+            stats["stop_reason"] = (self.watch.reason(tr, x) if self.watch.stopped else
+                                    f"{status} after {stats['iterations']} iterations; "
+                                    f"{left_over(tr, x, last)}")
+        # (wall s, objective, largest violation) per iteration, for the record
+        stats["history"] = [[it.wall_s, it.objective, it.violation] for it in self.watch.history]
         sol = build_solution(tr, x, p, solver="ipopt", status=status,
                              converged=status in _SUCCESS, iterations=stats["iterations"],
                              stats=stats, mode=mode or ("inverse" if fix_motion else "convert"))

@@ -24,7 +24,7 @@ from .transcription import BSplineCollocation
 INVERSE_MUSCLES = MuscleOptions(passive=False, active_width_scale=1.5)
 INVERSE_OPTIONS = ConversionOptions(muscles=INVERSE_MUSCLES)
 INVERSE_KNOT_SPACING_S = 0.01
-SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level", "Feasible_Objective_Plateau")
 
 
 def capture_from_samples(model: Model, times, q, *, n_spans=None,
@@ -59,12 +59,14 @@ def solve_problem(problem: ConversionProblem, *, initialize: str | None = None
     IPOPT starts from the capture with the forces that close its dynamics:
     ``initialize`` "inverse" finds them by an IPOPT solve with the motion
     held (the point only: its multipliers belong to the fixed problem);
+    "closing-point" takes that point from the per-point least squares of
+    :mod:`.closing_forces` instead (the same problem, solved exactly);
     "closing-forces" by the per-point least squares of
     :mod:`.closing_forces`, with the multipliers that make it a KKT point of
     the held problem (the motion's dropped).  By default the tracking
-    objective starts by "inverse" and the paper objective by
-    "closing-forces", whose IPOPT default initial multipliers are far off
-    its scale (bound multipliers 1 against gradients ~1e-5), which costs ~10
+    objective starts by "closing-point" ("inverse" with states: activation
+    dynamics) and the paper objective by "closing-forces", whose IPOPT
+    default initial multipliers are far off its scale (bound multipliers 1 against gradients ~1e-5), which costs ~10
     heavily regularised iterations (measurements: docs/conversion.md).
     ``stats["initial_point"]`` says which, and how long it took."""
     tr = BSplineCollocation(problem)
@@ -84,10 +86,24 @@ def solve_from_start(solver: IpoptSolver, *, initialize: str | None = None, scal
     if initialize is None:
         # The closing forces need the forces as per-point variables: with a
         # state (activation dynamics) the held solve gives the start.
-        paper = problem.options.objective == "paper" and not tr.states
-        initialize = "closing-forces" if paper else "inverse"
+        if tr.states:
+            initialize = "inverse"
+        else:
+            initialize = "closing-forces" if problem.options.objective == "paper" else "closing-point"
     build_s = solver.build_s
-    if initialize == "inverse":
+    if initialize == "closing-point":
+        # The inverse solve's point without an IPOPT solve: with the motion
+        # held the problem is the per-point least squares, solved exactly
+        # (on the Bandai kick 4.7 s against 46 IPOPT iterations in 56–71 s
+        # under load, the same full solve after it: docs/real_captures.md).
+        t0 = time.perf_counter()
+        forces = ClosingForces(tr)
+        build_s += time.perf_counter() - t0
+        t0 = time.perf_counter()
+        warm = WarmStart(forces.capture_point(scale))
+        start = {"method": "closing-point", "status": "Solve_Succeeded", "iterations": 0,
+                 "solve_wall_s": time.perf_counter() - t0, "ipopt_call": False}
+    elif initialize == "inverse":
         first, held = solver.solve(fix_motion=True, scale=scale)
         warm = WarmStart(held.x)
         m = first.metrics()

@@ -123,6 +123,26 @@ class _WindowedSkeleton:
         return (self.first_frame + np.arange(self.motion.n_frames)) * self.motion.frame_time
 
 
+def _lead_in(ik, whole, time: np.ndarray, resolved, R_up, keep, settings):
+    """The pose the frame-by-frame IK reaches at a window's first frame
+    when it follows the clip from its own first frame (None for the whole
+    clip).  A window cut mid-motion otherwise starts from a guess, and a
+    leg caught there in a mirrored branch (the Bandai kick from 1.0 s: knee
+    +15° past its range, hip rotated 120°) is followed through the window."""
+    full = _times(whole)
+    before = full < time[0] - 1e-9
+    if not before.any():
+        return None
+    lead = _window(whole, float(full[0]), float(full[before][-1]))
+    pos = source_points(lead, resolved.source_names) @ R_up.T
+    if keep is not None:
+        pos = pos[:, keep]
+    if not np.isfinite(pos).any():
+        return None            # nothing measured before the window: start there
+    q = ik.solve_frames(_times(lead), pos, settings=settings, tolerance=1e-4, max_iterations=8).q
+    return q[-1]
+
+
 def _skeleton_motion(m) -> SkeletonMotion:
     return m.motion if isinstance(m, _WindowedSkeleton) else m
 
@@ -317,7 +337,8 @@ def retarget(source, model: Model | str | os.PathLike, *, mapping=None, skeleton
     retarget(...)``)."""
     if not isinstance(model, Model):
         model = load_model(model)
-    motion = _window(_load_source(source, skeleton), t0, t1)
+    whole = _load_source(source, skeleton)
+    motion = _window(whole, t0, t1)
     base = _skeleton_motion(motion)
     label = base.source
     kind = _kind(base)
@@ -367,11 +388,13 @@ def retarget(source, model: Model | str | os.PathLike, *, mapping=None, skeleton
         model = scale_model(model, {}, total_mass=total_mass)
 
     targets = _targets_on(model, resolved, factors)
+    keep_columns = None
     kept = list(resolved.targets)
     tasks = None
     if setup is not None:
         targets, keep = _with_setup_weights(targets, setup)
         positions = positions[:, keep]
+        keep_columns = keep
         kept = [kept[i] for i in keep]
         tasks = setup.coordinate_targets(model)
     locked = dict(resolved.locked)
@@ -379,7 +402,9 @@ def retarget(source, model: Model | str | os.PathLike, *, mapping=None, skeleton
     ik = InverseKinematics(model, targets, prescribed=locked, coordinate_tasks=tasks)
     registered = [i for i, t in enumerate(kept) if t.register]
     locals_ = ik.default_locals
-    warm = ik.solve_frames(time, positions, settings=settings, tolerance=1e-4, max_iterations=8)
+    start = _lead_in(ik, whole, time, resolved, R_up, keep_columns, settings)
+    warm = ik.solve_frames(time, positions, settings=settings, tolerance=1e-4, max_iterations=8,
+                           initial=start)
     for _ in range(REGISTRATION_ROUNDS if registered else 0):
         # Registration from the frame-by-frame solution: the whole-clip solve
         # below then starts from it with the registered locations.

@@ -39,8 +39,10 @@ def run(job: ConvertJob | InverseJob, out, *, overwrite: bool = False) -> RunRec
     if not record.converged:
         what = "conversion" if isinstance(job, ConvertJob) else "inverse solve"
         sol = record.solution
-        raise SolveError(f"{what} did not converge ({sol.solver}: {sol.status}); the last iterate "
-                         f"is kept in {out} and marked converged: false", source=job.motion.source)
+        why = sol.stats.get("stop_reason")
+        raise SolveError(f"{what} did not converge ({sol.solver}: {why or sol.status}); the last "
+                         f"iterate is kept in {out} and marked converged: false",
+                         source=job.motion.source)
     return record
 
 

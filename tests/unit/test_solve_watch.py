@@ -1,0 +1,47 @@
+"""The solve watch's stall rule on iterate histories (ocp.convert.watch)."""
+import numpy as np
+
+from ocp.convert.watch import PlateauRule, SolveWatch, StallRule
+
+RULE = StallRule(window=10, min_iterations=15, factor=2.0, objective_drop=0.02)
+
+
+def _run(violations, objectives) -> tuple[SolveWatch, int]:
+    """Feed a history (one constraint row, bounds [0, 0]); the iteration it stopped at, or -1."""
+    w = SolveWatch(rule=RULE, plateau=None)
+    w.start(np.zeros(1), np.zeros(1))
+    for k, (v, f) in enumerate(zip(violations, objectives)):
+        if w.observe(f, np.array([v])):
+            return w, k
+    return w, -1
+
+
+def test_an_infeasible_plateau_stops_after_the_window():
+    w, k = _run([1.0] * 5 + [0.3] * 40, [10.0] * 45)
+    assert w.stopped == "stall" and k == 15            # the window holds no 2× fall any more
+
+
+def test_a_falling_violation_or_objective_is_progress():
+    v = np.geomspace(1.0, 1e-3, 60)                 # halves about every 6 iterations
+    assert _run(v, [10.0] * 60)[1] == -1
+    f = np.linspace(100.0, 10.0, 60)                # the objective falls 1.5 % an iteration
+    assert _run([0.3] * 60, f)[1] == -1
+
+
+def test_without_the_plateau_rule_a_feasible_solve_stalls_when_its_objective_stops_falling():
+    f = list(np.linspace(100.0, 50.0, 20)) + [50.0] * 30
+    w, k = _run([1e-6] * 50, f)
+    assert w.stopped == "stall" and k == 29           # 20 + the window of 10 without a 2 % drop
+    assert _run([1e-6] * 50, np.linspace(100.0, 10.0, 50))[1] == -1
+
+
+def test_a_feasible_flat_objective_is_a_plateau_not_a_stall():
+    w = SolveWatch(rule=RULE, plateau=PlateauRule(window=8, min_iterations=8))
+    w.start(np.zeros(1), np.zeros(1))
+    f = list(np.linspace(100.0, 50.0, 25)) + [50.0 - 1e-4 * k for k in range(40)]
+    v = [1e-2] * 10 + [1e-6] * 55
+    stop = next(k for k, (fk, vk) in enumerate(zip(f, v)) if w.observe(fk, np.array([vk])))
+    assert w.stopped == "plateau" and stop == 24 + w.plateau.window
+    # An infeasible last iterate is no plateau: the watch waits for a feasible one.
+    w.start(np.zeros(1), np.zeros(1))
+    assert not any(w.observe(50.0, np.array([v])) for v in [1e-6] * 7 + [1e-3] * 7)

@@ -1,7 +1,7 @@
 """Real captures imported and converted end to end, as a new user types them
 (the file, its mapping, nothing else) — issue 13's "What it must show".  Only
-the captures that pass today are here; docs/real_captures.md records what
-each of the others measured and why it fails."""
+the captures that pass today are here (the 2 s windows); docs/real_captures.md
+records what each of the others measured and why it fails."""
 import json
 
 import numpy as np
@@ -10,12 +10,12 @@ from ocp.cli.main import main
 from tests.conftest import shared_file
 
 
-def _import_and_convert(tmp_path, capsys, src, *import_args) -> tuple[dict, dict]:
+def _import_and_convert(tmp_path, capsys, src, *import_args, model="default") -> tuple[dict, dict]:
     mot = tmp_path / "capture.mot"
-    assert main(["motion", "import", str(src), *map(str, import_args), "--model", "default",
+    assert main(["motion", "import", str(src), *map(str, import_args), "--model", str(model),
                  "-o", str(mot)]) == 0
     out = tmp_path / "run"
-    assert main(["convert", "default", str(mot), "--out", str(out)]) == 0
+    assert main(["convert", str(model), str(mot), "--out", str(out)]) == 0
     capsys.readouterr()
     metrics = json.loads((out / "metrics.json").read_text())
     problem = json.loads((out / "problem.json").read_text())
@@ -39,3 +39,22 @@ def test_walking2_c3d_2_to_3_s(tmp_path, capsys):
                                      "--static", c3d, "--t0", 2, "--t1", 3)
     _physically_performed(m, problem)
     assert "capture.body.json" in problem["model_source"]      # the body the import sized
+
+
+def test_bandai_kick_window_1_to_3_s(tmp_path, capsys):
+    """The window imported as part of its clip, started from the closing
+    forces, ended on its feasible plateau (docs/real_captures.md)."""
+    bvh = shared_file("data", "bandai-namco-NC", "dataset-1_kick_normal_001.bvh")
+    m, problem = _import_and_convert(tmp_path, capsys, bvh, "--t0", 1.0, "--t1", 3.0)
+    _physically_performed(m, problem)
+    assert len(problem["contacts"]) > 10                        # both feet, not one toe
+
+
+def test_subject01_trc_through_ik_0_5_to_2_5_s(tmp_path, capsys):
+    """OpenSim's subject01 walk from its markers on the subject's own model
+    (a treadmill: converted as seen from the belt)."""
+    data = ("data", "opensim-models")
+    osim = shared_file(*data, "models", "gait2392_subject01_simbody.osim")
+    trc = shared_file(*data, "gait2392_walk", "subject01_walk1.trc")
+    m, problem = _import_and_convert(tmp_path, capsys, trc, "--t0", 0.5, "--t1", 2.5, model=osim)
+    _physically_performed(m, problem)

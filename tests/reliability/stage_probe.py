@@ -3,8 +3,9 @@ when each stage of a conversion starts, so that a test can send a signal
 during the stage it wants:
 
     build     IpoptSolver.__init__ (the NLP functions being built)
-    solve-1   the first IPOPT solve (a conversion's initial inverse solve)
-    solve-2   the second (the main solve)
+    solve-1   the first IPOPT solve (a tracking conversion's only one: it
+              starts from the closing forces, ocp.convert.solve)
+    solve-2   the second (after an initial inverse solve: initialize "inverse")
 
     python -m tests.reliability.stage_probe STAGES_FILE convert default front-kick --out OUT
 """

@@ -22,7 +22,8 @@ import pytest
 from tests.conftest import PROJECT
 
 ARGS = ("convert", "default", "front-kick", "--t1", "1.0")
-CASES = [(stage, signum) for stage in ("build", "solve-1", "solve-2")
+# The tracking conversion starts from its closing forces: one IPOPT solve.
+CASES = [(stage, signum) for stage in ("build", "solve-1")
          for signum in (signal.SIGINT, signal.SIGTERM)]
 
 
@@ -98,7 +99,7 @@ def _tree(folder):
             if p.is_file()}
 
 
-@pytest.mark.parametrize("stage", ("build", "solve-1", "solve-2"))
+@pytest.mark.parametrize("stage", ("build", "solve-1"))
 def test_an_interrupted_overwrite_leaves_the_old_result_intact(tmp_path, out, stage):
     """After the plain rerun above: ``--overwrite`` stopped at any stage
     leaves the old result byte for byte, its manifest included."""

@@ -93,7 +93,8 @@ def test_verbose_prints_every_iteration_and_the_log_holds_ipopts_table(verbose_r
     assert manifest["solver_log"] == ["solver.log"]
     log = (out / "solver.log").read_text()
     parts = sections(log)
-    assert [title for title, _ in parts] == ["starting point: the capture held (inverse)", "conversion"]
+    # the start is the closing point (no IPOPT solve: ocp.convert.solve), so one section
+    assert [title for title, _ in parts] == ["conversion"]
     assert "iter    objective    inf_pr   inf_du" in parts[-1][1]      # IPOPT's own header
     rows = iteration_rows(parts[-1][1])
     assert [r.index for r in rows] == list(range(m["iterations"] + 1))

@@ -53,10 +53,10 @@ def _validate(args) -> int:
 def _list(args) -> int:
     from ..body.presets import PRESETS  # start-up
     from ..model.store import PROJECT_ROOT  # start-up
-    from ..motion.builtin import RECIPES  # start-up
+    from ..motion.builtin import NAMES  # start-up
     rows = {"models": ["default"] + sorted(p.stem for p in (PROJECT_ROOT / "models").glob("*.json")
                                            if p.stem != "default"),
-            "motions": list(RECIPES),
+            "motions": list(NAMES),
             "bodies": list(PRESETS),
             "scenarios": sorted(str(p.relative_to(PROJECT_ROOT))
                                 for folder in ("paper", "real")

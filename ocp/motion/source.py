@@ -19,7 +19,7 @@ import numpy as np
 
 from ..errors import MotionError
 from ..model.types import Model
-from .builtin import RECIPES, make_motion
+from .builtin import NAMES, make_motion
 from .contact_file import contact_phases_from_file
 from .contacts import (ContactDetection, ContactPhase, DetectedPhase, GroundFit, contact_point_tracks,
                        detect_contact_phases)
@@ -65,7 +65,7 @@ class Capture:
 
 
 def is_builtin(source: str) -> bool:
-    return source in RECIPES and not Path(source).is_file()
+    return source in NAMES and not Path(source).is_file()
 
 
 def phases_from_detected(detected, t0: float, duration: float) -> tuple[ContactPhase, ...]:
@@ -101,7 +101,7 @@ def coordinate_table(path: str | Path) -> CoordinateTable:
     if path.is_dir():
         raise MotionError("is a directory; expected a model-coordinate motion (.mot/.sto)", source=path)
     if not path.is_file():
-        raise MotionError(f"no such motion file, and not a built-in motion ({', '.join(RECIPES)})",
+        raise MotionError(f"no such motion file, and not a built-in motion ({', '.join(NAMES)})",
                           source=path)
     if path.suffix.lower() not in COORDINATE_SUFFIXES:
         raise MotionError("conversion needs model coordinates (.mot/.sto); import markers or skeletons "

@@ -15,7 +15,7 @@ from ..body.apply import check_changes
 from ..errors import OcpError, ScenarioError
 from ..model.store import load_model
 from ..model.types import Model
-from ..motion.builtin import RECIPES
+from ..motion.builtin import NAMES
 from ..motion.source import MotionSpec, load_capture
 from ..study import jobs as study_jobs
 from ..study.jobs import ConvertJob, InverseJob
@@ -86,9 +86,9 @@ def check(loaded: Loaded, point: Point) -> Model:
         raise ScenarioError(exc.what, source=loaded.path,
                             where=loaded.where(exc.where or "changes")) from None
     m = s.motion
-    if m.builtin is not None and m.builtin not in RECIPES:
+    if m.builtin is not None and m.builtin not in NAMES:
         raise _at(loaded, "motion.builtin", f"unknown built-in motion {m.builtin!r}; expected one "
-                                            f"of: {', '.join(RECIPES)}")
+                                            f"of: {', '.join(NAMES)}")
     _need_file(loaded, "motion.contacts", m.contacts)
     _need_file(loaded, "external_loads", s.external_loads)
     if m.import_ is not None:

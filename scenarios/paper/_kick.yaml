@@ -1,4 +1,6 @@
-# Shared by the kick_* scenarios (a file starting with '_' is a base, not an experiment).
+# Shared by kick_child, kick_giant and kick_ipopt_vs_bfgs (a file starting with '_' is a base,
+# not an experiment); the body comparisons (kick_default, kick_skinny, kick_macho,
+# kick_more_macho) use the demanding soccer kick of _soccer_kick.yaml.
 description: the built-in front kick on the default body
 model: default
 motion: front-kick

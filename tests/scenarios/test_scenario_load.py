@@ -221,6 +221,11 @@ def test_the_paper_scenarios_say_what_they_do():
     assert s["side_kick_spring"].changes.body().springs[0].body == "tibia_r"
     for body in ("skinny", "macho", "more_macho", "child", "giant"):
         assert s[f"kick_{body}"].changes.body() == PRESETS[body]
+    # the body comparisons on the demanding captured kick, the child and the giant on the front kick
+    for body in ("default", "skinny", "macho", "more_macho"):
+        assert s[f"kick_{body}"].motion.builtin == "soccer-kick"
+        assert s[f"kick_{body}"].options.contact.footprints == "penalty"
+    for body in ("child", "giant"):
         assert s[f"kick_{body}"].motion.builtin == "front-kick"
     assert s["gait_limp"].changes.body() == PRESETS["limp"]
     slope = s["gait_slope"]

@@ -57,9 +57,14 @@ Contact phases are part of the motion (normalised time), so conversions of
 built-in motions need no contact detection.  ``tools/make_builtin_motions.py``
 regenerates the stored clips in ``data/`` (the walk takes a few minutes).
 
+**Captured motions** (:mod:`.captured`): the CMU 10_01 soccer kick, as
+captured (``soccer-kick-capture``) and converted once on the default body
+(``soccer-kick``, the feasible baseline); stored clips only, with their
+provenance in ``data/PROVENANCE.md``; ``tools/make_soccer_kick.py`` makes them.
+
 Modules: :mod:`.recipe` (what a recipe holds), :mod:`.kicks` and
 :mod:`.walk` (the recipes), :mod:`.grounding` and :mod:`.gait_grounding` (the
-optimiser), :mod:`.stored` (the clips shipped in ``data/``), :mod:`.clip`
+optimiser), :mod:`.captured` (the captured ones), :mod:`.stored` (the clips shipped in ``data/``), :mod:`.clip`
 (the motion object).
 """
 from __future__ import annotations
@@ -71,25 +76,30 @@ from ...model.types import Model
 from .clip import BuiltinMotion
 from .gait_grounding import ground_gait
 from .grounding import ground_standing
+from .captured import CAPTURED
 from .kicks import FRONT_KICK, SIDE_KICK
 from .stored import load_stored
 from .walk import WALK
 
 RECIPES = {"front-kick": FRONT_KICK, "side-kick": SIDE_KICK, "walk": WALK}
+#: Every built-in motion's name: those made from recipes, then those taken from captures.
+NAMES = tuple(RECIPES) + tuple(CAPTURED)
 
 
 def builtin_names() -> tuple[str, ...]:
-    return tuple(RECIPES)
+    return NAMES
 
 
 def make_motion(name: str, model: Model, *, regenerate: bool = False) -> BuiltinMotion:
     """The built-in motion ``name`` for ``model``: read from the package when
     it was made for this skeleton (the default model), otherwise generated
     (about two minutes)."""
+    if name in CAPTURED:
+        return _captured(name, model)
     try:
         recipe = RECIPES[name]
     except KeyError:
-        raise MotionError(f"unknown built-in motion '{name}'; choose one of: {', '.join(RECIPES)}") from None
+        raise MotionError(f"unknown built-in motion '{name}'; choose one of: {', '.join(NAMES)}") from None
     points = {c.name: c for c in model.contact_points}
     missing = sorted({p for pts, _, _ in recipe.contacts for p in pts} - set(points))
     missing_coords = sorted(set(recipe.keys) - set(model.independent_coordinates))
@@ -101,6 +111,15 @@ def make_motion(name: str, model: Model, *, regenerate: bool = False) -> Builtin
         if stored is not None:
             return stored
     return _make(name, model)
+
+
+def _captured(name: str, model: Model) -> BuiltinMotion:
+    stored = load_stored(name, model)
+    if stored is None:
+        raise MotionError(f"built-in motion '{name}' is a capture stored for the default model's "
+                          f"skeleton; for this one import the capture itself ({CAPTURED[name].source}) "
+                          "with 'ocp motion import'", source=model.name)
+    return stored
 
 
 @lru_cache(maxsize=8)

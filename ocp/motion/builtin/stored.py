@@ -23,10 +23,11 @@ def skeleton_fingerprint(model: Model) -> str:
     return hashlib.sha256(key.encode()).hexdigest()[:16]
 
 
-def save_motion(motion: BuiltinMotion, model: Model, path: Path) -> None:
+def save_motion(motion: BuiltinMotion, model: Model, path: Path, *,
+                made_by: str = "ocp.motion.builtin (tools/make_builtin_motions.py)") -> None:
     doc = {"format": "ocp-builtin-motion", "version": 1, "name": motion.name,
            "description": motion.description, "model_fingerprint": skeleton_fingerprint(model),
-           "made_by": "ocp.motion.builtin (tools/make_builtin_motions.py)",
+           "made_by": made_by,
            "coordinates": list(motion.coordinates), "times": motion.times.tolist(),
            "q": motion.q.tolist(), "balance_over": motion.balance_over,
            "contacts": [{"point": c.point, "start": c.start, "end": c.end,

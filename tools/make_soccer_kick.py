@@ -37,7 +37,7 @@ def _ocp(*args: str) -> None:
     subprocess.run([sys.executable, "-m", "ocp", *args], check=True)
 
 
-def _phases(duration: float) -> tuple[tuple[str, float, float], ...]:
+def _phases() -> tuple[tuple[str, float, float], ...]:
     """(point, start, end) in normalised time: the left forefoot throughout,
     the right forefoot from its touch-down."""
     s_down = (TOUCH_DOWN_S - WINDOW_S[0]) / (WINDOW_S[1] - WINDOW_S[0])
@@ -67,7 +67,7 @@ def main(argv: list[str]) -> int:
         keep = (t >= WINDOW_S[0] - 1e-9) & (t <= WINDOW_S[1] + 1e-9)
         t, q = t[keep] - t[keep][0], q[keep]
         q = on_ground(model, t, q).q
-        phases = _phases(float(t[-1]))
+        phases = _phases()
         raw = BuiltinMotion("soccer-kick-capture", CAPTURED["soccer-kick-capture"].description,
                             model.independent_coordinates, t, q, _footprints(phases, model, t, q))
         save_motion(raw, model, DATA_DIR / "soccer-kick-capture.json", made_by=MADE_BY)

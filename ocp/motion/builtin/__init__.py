@@ -64,8 +64,8 @@ provenance in ``data/PROVENANCE.md``; ``tools/make_soccer_kick.py`` makes them.
 
 Modules: :mod:`.recipe` (what a recipe holds), :mod:`.kicks` and
 :mod:`.walk` (the recipes), :mod:`.grounding` and :mod:`.gait_grounding` (the
-optimiser), :mod:`.captured` (the captured ones), :mod:`.stored` (the clips shipped in ``data/``), :mod:`.clip`
-(the motion object).
+optimiser), :mod:`.captured` (the captured ones), :mod:`.stored` (the clips
+shipped in ``data/``), :mod:`.clip` (the motion object).
 """
 from __future__ import annotations
 
@@ -73,10 +73,10 @@ from functools import lru_cache
 
 from ...errors import MotionError
 from ...model.types import Model
+from .captured import CAPTURED
 from .clip import BuiltinMotion
 from .gait_grounding import ground_gait
 from .grounding import ground_standing
-from .captured import CAPTURED
 from .kicks import FRONT_KICK, SIDE_KICK
 from .stored import load_stored
 from .walk import WALK

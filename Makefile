@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test bench reproduce clean peers-env
+.PHONY: demo test fuzz bench reproduce clean peers-env
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -20,6 +20,10 @@ demo: $(STAMP)
 # suite is one thread of Python, and the machines have two cores.
 test: $(STAMP)
 	$(BIN)/python -m pytest -n 2 --dist loadfile
+
+# The fuzz properties with ten times make test's examples (tests/fuzz/harness.py).
+fuzz: $(STAMP)
+	OCP_FUZZ_EXAMPLES=300 $(BIN)/python -m pytest -n 2 tests/fuzz
 
 bench: $(STAMP)
 	$(BIN)/python -m bench

@@ -8,7 +8,9 @@ Mutations that are invalid by construction (empty, a folder, random bytes,
 a cut inside a section that must be complete) must end in the error.
 
 Hypothesis runs derandomized (a fixed seed), without its example database,
-so that CI is deterministic.
+so that CI is deterministic.  ``make test`` runs :data:`EXAMPLES` examples
+per property (30: the fuzz files were a third of the suite's time at 100);
+``make fuzz`` runs them with ``OCP_FUZZ_EXAMPLES=300``.
 """
 from __future__ import annotations
 
@@ -26,7 +28,11 @@ from hypothesis import strategies as st
 from ocp.cli.main import main
 from ocp.errors import OcpError
 
-FUZZ = settings(derandomize=True, database=None, deadline=None, max_examples=100,
+#: Examples per property (``OCP_FUZZ_EXAMPLES``, default 30).
+_examples = os.environ.get("OCP_FUZZ_EXAMPLES", "").strip()
+EXAMPLES = int(_examples) if _examples.isdigit() and int(_examples) > 0 else 30
+
+FUZZ = settings(derandomize=True, database=None, deadline=None, max_examples=EXAMPLES,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
 #: What a number may become.

@@ -62,13 +62,14 @@ def _section_ends(seed: bytes) -> list[int]:
     return out
 
 
-@pytest.mark.parametrize("seed", [_arm26, _gait2d], ids=["arm26", "gait2d"])
-def test_osim_cut_at_every_section_boundary(folder, seed):
+# every 7th closing tag of arm26 (all its set objects and more), every 21st of gait2d
+# (its 18 muscles repeat one another's sections), each a malformed document
+@pytest.mark.parametrize("seed,stride", [(_arm26, 7), (_gait2d, 21)], ids=["arm26", "gait2d"])
+def test_osim_cut_at_every_section_boundary(folder, seed, stride):
     data = seed()
     ends = [e for e in _section_ends(data) if e < len(data) - 30]
     assert len(ends) > 100
-    # every 7th closing tag (all of arm26's set objects and more), each a malformed document
-    for at in ends[::7] + [ends[-1]]:
+    for at in ends[::stride] + [ends[-1]]:
         _info(folder, "cut.osim", data[:at], must_fail=True)
 
 

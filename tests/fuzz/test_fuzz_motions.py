@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from tests.conftest import shared_file
-from tests.fuzz.harness import FUZZ, check_cli, generated, huge, line_starts, mutated
+from tests.fuzz.harness import EXAMPLES, FUZZ, check_cli, generated, huge, line_starts, mutated
 
 # --------------------------------------------------------------------- seeds
 
@@ -206,7 +206,7 @@ def _c3d_mutation(draw):
     return _C3D[:i] + patch + _C3D[i + len(patch):]
 
 
-@settings(FUZZ, max_examples=60)      # ezc3d reads the whole 1.3 MB file each time
+@settings(FUZZ, max_examples=max(1, EXAMPLES * 3 // 5))   # ezc3d reads the whole 1.3 MB file each time
 @given(data=_c3d_mutation())
 def test_fuzz_c3d(tmp_path_factory, data):
     _info(generated(tmp_path_factory, "motions"), "fuzz.c3d", data)

@@ -139,8 +139,16 @@ def test_interactive_view_draws_the_body_and_plays(rendered, tmp_path):
     moved = lambda img: np.abs(img[10:600, 10:960].astype(int) - canvas).max(axis=-1).__gt__(40).mean()
     # 0.7 s into the kick the body is elsewhere (the view opened paused there) ...
     assert moved(shot("b.png", "#t=0.7")) > 0.003
-    # ... and opened without a time, it plays.
-    assert moved(shot("c.png", "", budget=2500)) > 0.003
+    # ... and opened without a time, it plays.  Headless Chromium's virtual
+    # time drives the animation frames only as fast as the machine lets it:
+    # under two busy test workers a 2.5 s budget once showed the first frame
+    # still, so a longer budget is tried before the page is said not to play.
+    played = []
+    for budget in (2500, 8000):
+        played.append(moved(shot(f"c{budget}.png", "", budget=budget)))
+        if played[-1] > 0.003:
+            break
+    assert max(played) > 0.003, played
 
 
 def test_viewer_data_is_the_motion(kick_run):

@@ -28,6 +28,7 @@ import casadi as ca
 import numpy as np
 
 from ..io import signals
+from ..numerics.interrupt import StopOnSignal
 
 @dataclass(frozen=True)
 class StallRule:
@@ -157,30 +158,14 @@ def left_over(tr, x: np.ndarray, last: Iterate | None) -> str:
             f"on {tr.sk.coordinates[i]} at t = {t:.3f} s")
 
 
-class WatchCallback(ca.Callback):
-    """The nlpsol iteration callback that feeds a :class:`SolveWatch`; its
-    inputs are the nlpsol outputs at the current iterate."""
+class WatchCallback(StopOnSignal):
+    """The nlpsol iteration callback that feeds a :class:`SolveWatch` (which
+    also stops on a signal); its inputs are the nlpsol outputs at the
+    current iterate."""
 
     def __init__(self, watch: SolveWatch, nx: int, ng: int, np_: int, name: str = "solve_watch"):
-        ca.Callback.__init__(self)
+        super().__init__(nx, ng, np_, name)
         self.watch = watch
-        self._sizes = {"x": nx, "lam_x": nx, "g": ng, "lam_g": ng, "p": np_, "lam_p": np_, "f": 1}
-        self.construct(name, {})
-
-    def get_n_in(self):
-        return ca.nlpsol_n_out()
-
-    def get_n_out(self):
-        return 1
-
-    def get_name_in(self, i):
-        return ca.nlpsol_out(i)
-
-    def get_name_out(self, i):
-        return "stop"
-
-    def get_sparsity_in(self, i):
-        return ca.Sparsity.dense(self._sizes.get(ca.nlpsol_out(i), 0), 1)
 
     def eval(self, arg):
         names = [ca.nlpsol_out(i) for i in range(ca.nlpsol_n_out())]

@@ -16,17 +16,12 @@ import select
 import subprocess
 import sys
 
-import numpy as np
 import pytest
 
 from ocp.cli.main import main
 from ocp.io.solver_log import iteration_rows, parse_iteration, sections
-from ocp.model.native import save_model
-from ocp.motion.sto import write_sto
-from ocp.motion.tables.coordinates import CoordinateTable
 from tests.conftest import PROJECT
-from tests.convert.test_known_cases import muscle_pendulum
-from tests.scenarios.test_run_records import _inputs, _run
+from tests.scenarios.test_run_records import _inputs, _run, tired_pendulum
 
 ITERATION = re.compile(r"iteration (\d+)(?: \(restoration\))?: objective \S+, inf_pr \S+, inf_du \S+")
 
@@ -105,15 +100,7 @@ def test_verbose_prints_every_iteration_and_the_log_holds_ipopts_table(verbose_r
 
 
 def test_a_series_keeps_one_log_with_its_repetitions_marked(tmp_path, capsys):
-    save_model(muscle_pendulum(), tmp_path / "pendulum.json")
-    t = np.linspace(0.0, 1.0, 51)
-    write_sto(tmp_path / "swing.mot", CoordinateTable(time=t, labels=("theta",),
-                                                      data=(np.radians(30.0) * np.sin(np.pi * t))[:, None],
-                                                      in_degrees=False), in_degrees=True, rotational=["theta"])
-    path = tmp_path / "tired.yaml"
-    path.write_text("model: pendulum.json\nmotion: {file: swing.mot}\n"
-                    "options: {transcription: {muscle_paths: geometric, n_spans: 8}}\n"
-                    "changes:\n  fatigue: {model: giat, threshold: 0.3}\nrepetitions: 3\nreport: [1, 3]\n")
+    path = tired_pendulum(tmp_path)
     out = tmp_path / "out"
     rc, _, stderr = _run(capsys, "run", path, "--out", out)
     assert rc == 0, stderr

@@ -197,9 +197,8 @@ def test_force_replaces_ocps_own_run_and_ctrl_c_leaves_no_result(tmp_path, capsy
     assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith(".")) == []
 
 
-def test_a_fatigue_series_through_ocp_run(tmp_path, capsys):
-    """changes.fatigue + repetitions run as a repetition series (ocp.study.series);
-    metrics.json lists every repetition, with the whole metrics of the kept ones."""
+def tired_pendulum(tmp_path):
+    """A three-repetition Giat series of the muscle pendulum's swing, as a scenario file."""
     save_model(muscle_pendulum(), tmp_path / "pendulum.json")
     t = np.linspace(0.0, 1.0, 51)
     write_sto(tmp_path / "swing.mot", CoordinateTable(time=t, labels=("theta",),
@@ -209,6 +208,13 @@ def test_a_fatigue_series_through_ocp_run(tmp_path, capsys):
     path.write_text("model: pendulum.json\nmotion: {file: swing.mot}\n"
                     "options: {transcription: {muscle_paths: geometric, n_spans: 8}}\n"
                     "changes:\n  fatigue: {model: giat, threshold: 0.3}\nrepetitions: 3\nreport: [1, 3]\n")
+    return path
+
+
+def test_a_fatigue_series_through_ocp_run(tmp_path, capsys):
+    """changes.fatigue + repetitions run as a repetition series (ocp.study.series);
+    metrics.json lists every repetition, with the whole metrics of the kept ones."""
+    path = tired_pendulum(tmp_path)
     out = tmp_path / "out"
     rc, stdout, stderr = _run(capsys, "run", path, "--out", out)
     assert rc == 0, stderr

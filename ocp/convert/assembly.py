@@ -140,7 +140,11 @@ def assemble(tr) -> dict:
     if f_end is not None:
         grad_f = grad_f + ca.gradient(f_end, x)
     funcs = {
-        "grad_f": ca.Function("nlp_grad_f", [x, p], [f, grad_f], ["x", "p"], ["f", "grad_f_x"]),
+        # Dense: CasADi's IPOPT interface copies this output's nonzeros into
+        # IPOPT's dense gradient, so a structural zero (a variable no goal
+        # reads: a state's span starts) would leave that entry uninitialised
+        # memory, and IPOPT's path would change from run to run.
+        "grad_f": ca.Function("nlp_grad_f", [x, p], [f, ca.densify(grad_f)], ["x", "p"], ["f", "grad_f_x"]),
         "jac_g": ca.Function("nlp_jac_g", [x, p], [g, jac_g], ["x", "p"], ["g", "jac_g_x"]),
         "hess_lag": _hessian_of_lagrangian(tr, pw["H"], x, p, parts, Y, PP, S, sel, ng, f_end, g_glob),
     }

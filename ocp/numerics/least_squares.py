@@ -31,7 +31,7 @@ def solve_least_squares(r: ca.SX, x: ca.SX, x0, lbx=None, ubx=None, *, tol: floa
                   "mu_strategy": "adaptive"},
         "print_time": False, "error_on_fail": False,
         "iteration_callback": stop,
-        "grad_f": ca.Function("nlp_grad_f", [xm, p], [f, ca.mtimes(Jm.T, rm)],
+        "grad_f": ca.Function("nlp_grad_f", [xm, p], [f, ca.densify(ca.mtimes(Jm.T, rm))],
                               ["x", "p"], ["f", "grad_f_x"]),
         "hess_lag": ca.Function("nlp_hess_l", [xm, p, lam_f, lam_g],
                                 [ca.triu(lam_f * ca.mtimes(Jm.T, Jm))],

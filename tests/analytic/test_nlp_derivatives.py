@@ -56,6 +56,9 @@ def test_custom_derivatives_match_automatic(footprints, objective, dynamics, poi
                        [ca.gradient(f, x), ca.jacobian(g, x),
                         ca.hessian(lam_f * f + ca.dot(lam_g, g), x)[0]])
     d = nlp["derivatives"]
+    # CasADi hands IPOPT grad_f's nonzeros as its dense gradient: a sparse
+    # output would leave the structural zeros' entries uninitialised.
+    assert d["grad_f"].sparsity_out(1).is_dense()
     rng = np.random.default_rng(3)
     for _ in range(2):
         xv = tr.initial_guess() + 0.05 * rng.standard_normal(tr.layout.n)

@@ -146,8 +146,7 @@ def held_near_the_limit():
     hold, for 8 s (activation 0.89), with the motion held (the inverse
     problem: the activations are free, the motion is the capture's):
     without and with fatigue.  (The full conversion with the state is not
-    used here: IPOPT's path on it is not reproducible from run to run, as
-    with activation dynamics; docs/fatigue.md, "Fatigue inside the motion".)"""
+    what is tested here.)"""
     theta = max_holdable_angle() - np.radians(3.0)
     out = {}
     for fatigue in (None, MotionFatigueOptions()):
@@ -156,6 +155,22 @@ def held_near_the_limit():
         assert sol.converged, sol.status
         out["fatigue" if fatigue else "rested"] = (tr, sol)
     return out
+
+
+def test_a_solve_with_the_state_is_reproducible():
+    """The same NLP solved again takes the same path to the same point.
+    (It did not: the gradient CasADi handed IPOPT left the entries of the
+    variables no goal reads — the state's span starts — uninitialised, so
+    the path changed from run to run and, on some CPUs, ended in
+    Invalid_Number_Detected.)"""
+    tr = _transcription(MotionFatigueOptions(), 8.0, knot_spacing_s=0.5,
+                        theta=max_holdable_angle() - np.radians(3.0))
+    solver = IpoptSolver(tr)
+    runs = [solver.solve(fix_motion=True) for _ in range(4)]
+    assert all(r.solution.converged for r in runs), [r.solution.status for r in runs]
+    assert len({r.solution.iterations for r in runs}) == 1
+    for r in runs[1:]:
+        np.testing.assert_array_equal(r.warm.x, runs[0].warm.x)
 
 
 def test_a_long_hold_fatigues_while_it_runs_and_changes_the_result(held_near_the_limit):

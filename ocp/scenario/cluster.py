@@ -9,6 +9,7 @@ staging folder, so ``--resume`` does the rest.
 """
 from __future__ import annotations
 
+import logging
 import os
 from typing import Callable
 
@@ -25,8 +26,12 @@ def _client(scheduler: str, workers: int | None, n_runs: int):
         n = workers or max(1, min(n_runs, os.cpu_count() or 1))
         # One thread per worker: a conversion is single-threaded (BLAS pinned), so
         # processes, not threads, run runs side by side.
+        # Dask's own logs off: a run's failure reaches the command through its
+        # future (one line), and on Ctrl-C a worker whose scheduler has just
+        # closed would otherwise print a heartbeat traceback.
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               dashboard_address=None, preload=[WORKER_SETUP])
+                               dashboard_address=None, preload=[WORKER_SETUP],
+                               silence_logs=logging.CRITICAL)
         return Client(cluster), cluster
     try:
         return Client(scheduler, timeout="10s"), None

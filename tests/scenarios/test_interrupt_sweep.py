@@ -71,6 +71,7 @@ def test_ctrl_c_stops_a_dask_sweep_cleanly_and_resume_finishes_it(to, tmp_path, 
     assert stderr.rstrip().endswith("ocp: interrupted by SIGINT") and "--resume" in stderr, stderr
     assert re.search(r"interrupted with \d of 6 runs finished", stderr), stderr
     assert "Traceback" not in stderr, stderr
+    assert "distributed." not in stderr, stderr             # no Dask log lines either
     assert len(seen) >= 2                                   # the cluster's processes were there
     time.sleep(1.0)
     alive = [p for p in seen if psutil.pid_exists(p) and psutil.Process(p).status() != psutil.STATUS_ZOMBIE]

@@ -32,6 +32,10 @@ def build_solution(tr, x: np.ndarray, p: np.ndarray, **meta) -> Solution:
     objective.update({g.name: float(v[f"goal_{g.name}"].squeeze()) for g in tr.goals})
     sk = tr.sk
     states = {s.name: v[f"state_{s.name}"].T for s in tr.states}
+    state_columns = {}
+    for s in tr.states:
+        for name, (labels, values) in s.tables(tr, states[s.name]).items():
+            states[name], state_columns[name] = values, labels
     states.update({f"{s.name}_end": v[f"state_{s.name}_end"].T for s in tr.states})
     return Solution(
         coordinates=sk.coordinates, rotational=tuple(bool(r) for r in tr.rotational),
@@ -45,7 +49,7 @@ def build_solution(tr, x: np.ndarray, p: np.ndarray, **meta) -> Solution:
         contact_positions=cpos, contact_active=tr.active.copy(), foot_points=feet,
         foot_point_positions=fpos, ground_height=tr.problem.options.contact.ground_height_m,
         zmp=zmp, cop=cop, ground_force=gF,
-        ground_moment=gM, states=states, objective=objective, **meta)
+        ground_moment=gM, states=states, state_columns=state_columns, objective=objective, **meta)
 
 
 def ground_wrench(tr, Q, Qd, Qdd):

@@ -70,6 +70,7 @@ class Solution:
     foot_points: tuple[str, ...] = ()   # the model's contact points, touching or not
     ground_height: float = 0.0
     states: dict = field(default_factory=dict)   # name -> (N, size): states carried along the motion
+    state_columns: dict = field(default_factory=dict)   # table name -> column labels (State.tables)
     solver: str = "ipopt"
     status: str = ""
     converged: bool = False
@@ -170,6 +171,7 @@ class Solution:
             meta.setdefault(k, ())
             meta[k] = tuple(meta[k])
         states = {k: arrays[f"state_{k}"] for k in meta.pop("state_names", [])}
+        meta["state_columns"] = {k: tuple(v) for k, v in meta.get("state_columns", {}).items()}
         data = {k: arrays[k] for k in ARRAYS if k in arrays.files}
         data.setdefault("excitations", data.get("activations"))   # saved before activation dynamics
         data.setdefault("foot_point_positions", np.zeros((len(data.get("t", ())), 0, 3)))

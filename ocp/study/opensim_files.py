@@ -11,7 +11,10 @@
 * ``tau_ext.sto``: the external joint torques τ_ext on the non-root
   coordinates, and ``balance.sto``: the balance term (τ_ext on the root
   coordinates, the residuals OpenSim's ID would report), columns named as
-  InverseDynamicsTool names them (``<coordinate>_moment`` / ``_force``).
+  InverseDynamicsTool names them (``<coordinate>_moment`` / ``_force``);
+* a table per state carried along the motion (``ocp.convert.states``:
+  ``State.tables``), e.g. ``fatigue.sto`` (each chosen muscle's pH) and
+  ``fatigue_force_scale.sto`` (its factor on the maximum force).
 
 All tables are sampled at the solution's collocation times (where the
 problem defines the forces; OpenSim fits them with natural cubic splines).
@@ -50,6 +53,9 @@ def write_opensim_files(out: Path, sol: Solution, model: Model) -> list[Path]:
         t, tuple(labels[~root]), tau[:, ~root], name="tau_ext")))
     files.append(write_sto(out / "balance.sto", CoordinateTable(
         t, tuple(labels[root]), tau[:, root], name="balance")))
+    for name, columns in sol.state_columns.items():
+        files.append(write_sto(out / f"{name}.sto", CoordinateTable(
+            t, tuple(columns), np.asarray(sol.states[name], float).reshape(len(t), -1), name=name)))
     return files
 
 

@@ -216,3 +216,28 @@ def test_bad_fatigue_options_are_one_line_errors(tmp_path, capsys):
         err = capsys.readouterr().err.strip()
         assert code == 2, (text, err)
         assert len(err.splitlines()) == 1 and key in err and "fatigue" in err, err
+
+
+def test_the_run_folder_shows_the_state_along_the_motion(tmp_path):
+    """``ocp convert`` with the state writes it beside activations.sto:
+    each chosen muscle's pH (fatigue.sto) and its factor on the maximum
+    force (fatigue_force_scale.sto), at the solution's points; saved and
+    reloaded with the solution."""
+    from ocp.convert.solution import Solution
+    from ocp.motion.read import read_motion
+    tr = _transcription(MotionFatigueOptions(), 8.0, knot_spacing_s=0.5,
+                        theta=max_holdable_angle() - np.radians(3.0))
+    sol = IpoptSolver(tr).solve(fix_motion=True).solution
+    assert sol.state_columns == {"fatigue": ("lifter.pH",), "fatigue_force_scale": ("lifter",)}
+    from ocp.study.opensim_files import write_opensim_files
+    write_opensim_files(tmp_path, sol, tr.model)
+    ph = read_motion(tmp_path / "fatigue.sto")
+    f = read_motion(tmp_path / "fatigue_force_scale.sto")
+    assert ph.labels == ("lifter.pH",) and f.labels == ("lifter",)
+    np.testing.assert_allclose(ph.time, sol.t)
+    np.testing.assert_allclose(ph.data[:, 0], sol.states["fatigue"][:, 0], rtol=1e-6)
+    model = tr.states[0].model
+    np.testing.assert_allclose(f.data[:, 0], model.force_scale(ph.data.T), rtol=1e-6)
+    assert 0.99 < f.data[0, 0] < 1.0 and np.all(np.diff(f.data[:, 0]) < 0)   # the first point is past t = 0
+    back = Solution.load(sol.save(tmp_path / "solution"))
+    assert back.state_columns == sol.state_columns

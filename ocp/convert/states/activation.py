@@ -61,3 +61,6 @@ class ActivationDynamics(State):
 
     def label(self, tr, i: int) -> str:
         return tr.model.muscles[i].name
+
+    def tables(self, tr, values) -> dict:
+        return {}     # the run folder's activations.sto is this state

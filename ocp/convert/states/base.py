@@ -70,6 +70,15 @@ class State:
     def apply(self, pt, inputs: dict) -> dict:
         return inputs
 
+    def label(self, tr, i: int) -> str:
+        return f"{self.name}[{i}]"
+
+    def tables(self, tr, values) -> dict[str, tuple[tuple[str, ...], np.ndarray]]:
+        """What a run folder shows of the state: table name → (column labels,
+        values (N, columns)) at the points; written as ``<name>.sto``."""
+        values = np.asarray(values, float).reshape(tr.N, -1)
+        return {self.name: (tuple(self.label(tr, i) for i in range(values.shape[1])), values)}
+
 
 @dataclass(frozen=True)
 class StateDynamics(PointConstraint):

@@ -139,6 +139,14 @@ class FatigueState(State):
         solution of ``tr``."""
         return np.asarray(sol.states[f"{self.name}_end"], float).reshape(self.model.n_states, -1)
 
+    def tables(self, tr, values) -> dict:
+        """The state (e.g. ``psoas_r.pH``), and each chosen muscle's factor
+        on its maximum force (``fatigue_force_scale``: f^N, 1 at rest)."""
+        out = super().tables(tr, values)
+        names = tuple(tr.model.muscles[i].name for i in self.muscles(tr))
+        out[f"{self.name}_force_scale"] = (names, self.force_scales(tr, out[self.name][1]))
+        return out
+
     def force_scales(self, tr, values: np.ndarray) -> np.ndarray:
         """Each chosen muscle's normalised force at each point, ``(N, n_chosen)``,
         from the solution's state values ``(N, n_states·n_chosen)``."""

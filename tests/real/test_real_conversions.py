@@ -58,3 +58,19 @@ def test_subject01_trc_through_ik_0_5_to_2_5_s(tmp_path, capsys):
     trc = shared_file(*data, "gait2392_walk", "subject01_walk1.trc")
     m, problem = _import_and_convert(tmp_path, capsys, trc, "--t0", 0.5, "--t1", 2.5, model=osim)
     _physically_performed(m, problem)
+
+
+def test_subject01_ik_mot_0_5_to_2_5_s(tmp_path, capsys):
+    """OpenSim's own IK result of the subject01 walk (a model-coordinate
+    motion: converted directly, no import) on the subject's model."""
+    data = ("data", "opensim-models")
+    osim = shared_file(*data, "models", "gait2392_subject01_simbody.osim")
+    mot = shared_file(*data, "gait2392_walk", "subject01_walk1_ik.mot")
+    out = tmp_path / "run"
+    assert main(["convert", str(osim), str(mot), "--t0", "0.5", "--t1", "2.5", "--out", str(out)]) == 0
+    capsys.readouterr()
+    m = json.loads((out / "metrics.json").read_text())
+    problem = json.loads((out / "problem.json").read_text())
+    _physically_performed(m, problem)
+    assert any("treadmill" in n for n in problem["notes"])
+    assert len(problem["contacts"]) >= 8                        # both feet, several steps

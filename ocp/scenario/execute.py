@@ -34,6 +34,7 @@ from ..render.pipeline import Settings, render_run, render_series
 from ..render.run import load_run
 from ..study.record import MARKER, motion_table
 from ..study.run import run_in
+from . import baseline as bl
 from .cluster import dask_available, run_on_dask
 from .load import Loaded, Point
 from .progress import Progress, eta_text
@@ -156,7 +157,7 @@ def _commit(staging: Path, target: Path) -> None:
 
 
 def _one(loaded: Loaded, point: Point, model, target: Path, hashes: dict, progress: Progress,
-         argv, resume: bool = False) -> Outcome:
+         argv, resume: bool = False, baseline: bl.Baseline | None = None) -> Outcome:
     s = point.scenario
     staging = target.parent / f".{target.name}.partial"
     # A series interrupted with the same inputs continues from its checkpoint.
@@ -173,12 +174,23 @@ def _one(loaded: Loaded, point: Point, model, target: Path, hashes: dict, progre
     atomic_write_text(staging / MANIFEST, json.dumps(manifest, indent=1))
     stages = manifest["stages_s"]
     t0 = time.perf_counter()
-    if s.motion.import_ is not None:
+    if s.motion.baseline and baseline is None:       # a single run keeps its own baseline
+        baseline = bl.ensure(loaded, point, model, staging / bl.FOLDER, progress,
+                             inputs=_file_hashes(hashes))
+        stages["baseline_s"] = time.perf_counter() - t0
+    if baseline is not None:
+        # the run's own (baseline/), or the sweep's (../baseline)
+        inside = baseline.folder.parent == staging
+        manifest["baseline"] = bl.FOLDER if inside else os.path.relpath(baseline.folder, target)
+        progress(f"[{point.title}] from the baseline in {baseline.folder.name}/")
+    elif s.motion.import_ is not None:
         progress(f"[{point.title}] importing {Path(s.motion.import_.source).name} (inverse kinematics)")
-    job, retargeting = to_job(loaded, point, model, staging)
-    stages["import_s"] = time.perf_counter() - t0
+    t0i = time.perf_counter()
+    job, retargeting = to_job(loaded, point, model, staging, baseline)
+    stages["import_s"] = time.perf_counter() - t0i
     what = "checking the captured motion (inverse)" if s.mode == "inverse" else \
-        f"converting {s.motion.label} ({s.options.solver.method}, {s.options.objective} objective)"
+        f"converting {'the baseline of ' if baseline else ''}{s.motion.label} " \
+        f"({s.options.solver.method}, {s.options.objective} objective)"
     progress(f"[{point.title}] {what}")
     t1 = time.perf_counter()
     status = "finished"
@@ -227,6 +239,8 @@ def _one(loaded: Loaded, point: Point, model, target: Path, hashes: dict, progre
              f"{metrics.get('iterations')} iterations, tau_ext RMS {_num(metrics.get('tau_ext_rms'))} N·m, "
              f"{stages['total_s']:.1f} s")
     atomic_write_text(staging / "log.txt", "\n".join(progress.lines) + "\n")
+    if baseline is not None and baseline.folder.parent == staging:
+        _rebase(staging / "problem.json", staging, target)
     _commit(staging, target)
     return Outcome(point.label, target, status, metrics)
 
@@ -298,10 +312,11 @@ def run_scenario(loaded: Loaded, out: Path | None = None, *, resume: bool = Fals
             atomic_write_text(out / "sweep.json", text)
     outcomes = []
     todo = [p for p in plans if p[4] == "run"]
+    baselines = _baselines(loaded, plans, out, progress) if sweep else {}
     if sweep and len(todo) > 1 and scheduler != "serial":
         if dask_available():
             try:
-                return _on_dask(loaded, plans, out, progress, argv, resume, scheduler, workers)
+                return _on_dask(loaded, plans, out, progress, argv, resume, scheduler, workers, baselines)
             except OcpError:
                 if made and [p.name for p in out.iterdir()] == ["sweep.json"]:
                     (out / "sweep.json").unlink()      # nothing ran: leave nothing
@@ -316,7 +331,8 @@ def run_scenario(loaded: Loaded, out: Path | None = None, *, resume: bool = Fals
                                     json.loads((target / MARKER).read_text())))
             continue
         try:
-            outcomes.append(_one(loaded, point, model, target, hashes, progress, argv, resume))
+            outcomes.append(_one(loaded, point, model, target, hashes, progress, argv, resume,
+                                 baselines.get(point.label)))
             ran += 1
             if sweep:
                 left = len(todo) - ran
@@ -338,16 +354,43 @@ def run_scenario(loaded: Loaded, out: Path | None = None, *, resume: bool = Fals
     return outcomes
 
 
-def remote_one(loaded, point, model, target, hashes, argv, resume):
+def _rebase(path: Path, staging: Path, target: Path) -> None:
+    """problem.json names the run's own baseline by where it was made: name
+    it where the run is committed."""
+    text = path.read_text()
+    atomic_write_text(path, text.replace(json.dumps(str(staging))[1:-1], json.dumps(str(target))[1:-1]))
+
+
+def _file_hashes(hashes: dict) -> dict:
+    """The input files' hashes (not the resolved scenario's: a baseline's
+    key covers what of the scenario it depends on)."""
+    return {k: v for k, v in hashes.items() if not k.startswith("(")}
+
+
+def _baselines(loaded: Loaded, plans, out: Path, progress: Progress) -> dict:
+    """A sweep's baselines, computed once before its runs (ocp.scenario.baseline):
+    run label → Baseline."""
+    todo = [p for p in plans if p[4] == "run"]
+    need = bl.wanted([p[0] for p in todo])
+    out_of = {}
+    for k, point in need.items():
+        _, model, _, hashes, _ = next(p for p in todo if p[0] is point)
+        folder = out / (bl.FOLDER if len(need) == 1 else f"{bl.FOLDER}-{k[:8]}")
+        out_of[k] = bl.ensure(loaded, point, model, folder, progress, inputs=_file_hashes(hashes))
+    return {p[0].label: out_of[bl.key(p[0].scenario)] for p in todo if p[0].scenario.motion.baseline}
+
+
+def remote_one(loaded, point, model, target, hashes, argv, resume, baseline=None):
     """One run on a Dask worker: (outcome, None) or (None, the error's line)."""
     try:
-        return _one(loaded, point, model, target, hashes, Progress(quiet=True), argv, resume), None
+        return _one(loaded, point, model, target, hashes, Progress(quiet=True), argv, resume,
+                    baseline), None
     except OcpError as exc:
         _clear(target.parent / f".{target.name}.partial")
         return None, exc.line()
 
 
-def _on_dask(loaded, plans, out, progress, argv, resume, scheduler, workers) -> list[Outcome]:
+def _on_dask(loaded, plans, out, progress, argv, resume, scheduler, workers, baselines) -> list[Outcome]:
     outcomes = {}
     tasks = []
     for point, model, target, hashes, plan in plans:
@@ -356,7 +399,7 @@ def _on_dask(loaded, plans, out, progress, argv, resume, scheduler, workers) -> 
             outcomes[point.label] = Outcome(point.label, target, "skipped",
                                             json.loads((target / MARKER).read_text()))
         else:
-            tasks.append((loaded, point, model, target, hashes, argv, resume))
+            tasks.append((loaded, point, model, target, hashes, argv, resume, baselines.get(point.label)))
     where = "a local Dask cluster" if scheduler == "local" else f"the Dask scheduler at {scheduler}"
     progress(f"[{loaded.name}] {len(tasks)} runs on {where}")
     errors = []

@@ -41,8 +41,10 @@ class MotionImport:
 class MotionBlock:
     """Exactly one of ``builtin`` (front-kick, side-kick, walk, soccer-kick, soccer-kick-capture), ``file``
     (model coordinates, .mot/.sto) or ``import``; the window ``t0``–``t1``
-    (s, the capture's own times), a contact phase file, and whether
-    coordinates the file lacks are held at their defaults."""
+    (s, the capture's own times), a contact phase file, whether
+    coordinates the file lacks are held at their defaults, and ``baseline``:
+    the paper's two-pass protocol — the motion first converted on the
+    unchanged body, the changed body converting that (ocp.scenario.baseline)."""
     builtin: str | None = None
     file: str | None = None
     import_: MotionImport | None = None
@@ -50,6 +52,7 @@ class MotionBlock:
     t1: float | None = None
     contacts: str | None = None
     fill_missing: bool = False
+    baseline: bool = False
 
     def __post_init__(self):
         given = [k for k in ("builtin", "file", "import_") if getattr(self, k) is not None]
@@ -130,6 +133,9 @@ class Scenario:
         if not self.name or any(c in self.name for c in "/\\\0") or self.name.startswith("."):
             raise ValueError(f"name must be a plain folder name (no '/', not starting with '.'), "
                              f"got {self.name!r}")
+        if self.motion.baseline and self.mode == "inverse":
+            raise ValueError("motion.baseline is for mode: convert (the inverse mode holds the "
+                             "captured motion as it is)")
         fatigue = self.changes.fatigue is not None
         if fatigue and self.repetitions is None:
             raise ValueError("repetitions must be given with changes.fatigue (how many times "

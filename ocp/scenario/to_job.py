@@ -126,12 +126,21 @@ def imported_motion(loaded: Loaded, s: Scenario, model: Model, folder: Path):
     return sized, path, result
 
 
-def to_job(loaded: Loaded, point: Point, model: Model, folder: Path):
+def to_job(loaded: Loaded, point: Point, model: Model, folder: Path, baseline=None):
     """(the job of ``point``, the retargeting of its import or None); a
-    motion import is done here, into ``folder``."""
+    motion import is done here, into ``folder``.  With ``baseline``
+    (ocp.scenario.baseline.Baseline) the job converts the baseline's motion
+    on its body, with its contact phases, instead of the raw motion."""
     s = point.scenario
     file = None
     retargeting = None
+    if baseline is not None:
+        spec = MotionSpec(str(baseline.motion), None, None, str(baseline.contacts))
+        body = load_model(str(baseline.model))
+        common = dict(options=s.options, body=s.changes.body(), name=point.title,
+                      model_source=str(baseline.model))
+        job = ConvertJob(body, spec, effector=s.outputs.effector, **common)
+        return (series_job(job, s) if s.series else job), None
     if s.motion.import_ is not None:
         model, path, retargeting = imported_motion(loaded, s, model, folder)
         file = str(path)

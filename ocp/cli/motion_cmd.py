@@ -6,22 +6,20 @@ prints the format, frame count, rate, duration, channel names and every
 warning the reader raised (a lying header, a column in the wrong unit, a
 guessed length unit).
 
-    ocp motion export MOTION.mot --model MODEL [--source SRC.bvh [--mapping NAME|FILE]
-                      [--no-scale]] [--skeleton FILE.asf] [--t0 S --t1 S]
-                      -o OUT.(bvh|csv|mot) [--overwrite] [--json]
+    ocp motion export MOTION.mot --model MODEL [--source SRC.bvh|SRC.amc [--skeleton FILE.asf]
+                      [--mapping NAME|FILE] [--no-scale] [--whole-clip [--blend S]]] [--t0 S --t1 S]
+                      -o OUT.(amc|bvh|csv|mot) [--overwrite] [--json]
 
 writes a model-coordinate motion (``ocp motion import``'s or ``ocp convert``'s
 motion.mot) in another form.  ``.csv``: time and one column per coordinate,
 the unit in each header (``hip_flexion_r [deg]``, ``pelvis_tx [m]``).
 ``.mot``: the OpenSim motion again, in degrees (a window, a file in radians
-normalised).  ``.bvh``: the motion applied back onto the source skeleton
-(``--source``, the BVH it was imported from) with the hierarchy, channel
-layout and length unit of that file: the import is redone (same model,
-mapping, sizing and window) to find how each source joint sits on its model
-body, and that is carried onto the new motion (see
-:func:`ocp.motion.retarget.apply_to_source`).  For .bvh, --t0/--t1 name the
-source window the motion was imported from (default: the motion's own time
-span); for .csv/.mot they cut the rows written.
+normalised); for .csv/.mot, --t0/--t1 cut the rows written.  ``.bvh`` and
+``.amc``: the motion applied back onto the source skeleton (``--source``, the
+BVH or the AMC — with ``--skeleton``, its ASF — it was imported from) with
+the hierarchy, channel layout and length unit of that file, over the source
+window the motion records (--t0/--t1 name another), optionally spliced into
+the whole clip (``--whole-clip``); see :mod:`ocp.cli.export_source`.
 """
 from __future__ import annotations
 
@@ -54,29 +52,36 @@ def register(subparsers) -> None:
                                       "skeletons are retargeted onto it first)")
     info.set_defaults(func=_info)
 
-    exp = sub.add_parser("export", help="write a model motion (.mot) as CSV, .mot, or BVH "
+    exp = sub.add_parser("export", help="write a model motion (.mot) as CSV, .mot, or BVH/AMC "
                                         "on its source skeleton",
                          description="Write a model-coordinate motion as .csv, .mot, or as "
-                                     ".bvh on the source skeleton it was imported from.")
+                                     ".bvh/.amc on the source skeleton it was imported from.")
     exp.add_argument("motion", metavar="MOTION.mot", help="model coordinates (.mot/.sto), e.g. "
                                                           "a result folder's motion.mot")
     exp.add_argument("--model", required=True, metavar="MODEL",
                      help="the model of the motion: 'default', a native .json or an .osim "
                           "(for .bvh: the model given to 'ocp motion import')")
-    exp.add_argument("--source", metavar="SRC.bvh",
-                     help="the BVH the motion was imported from (needed for .bvh output)")
+    exp.add_argument("--source", metavar="SRC.bvh|SRC.amc",
+                     help="the BVH or AMC the motion was imported from (needed for .bvh/.amc "
+                          "output)")
     exp.add_argument("--mapping", metavar="NAME|FILE",
                      help="the mapping the import used (default: chosen as import does)")
-    exp.add_argument("--skeleton", metavar="FILE.asf", help="ASF skeleton of an .amc source "
-                                                            "(writing ASF/AMC is not supported)")
+    exp.add_argument("--skeleton", metavar="FILE.asf", help="ASF skeleton of an .amc source")
     exp.add_argument("--no-scale", action="store_true",
                      help="the import used --no-scale (the model as it is sized)")
+    exp.add_argument("--whole-clip", action="store_true",
+                     help=".bvh/.amc: write the whole source clip with only the motion's window "
+                          "replaced (the frames outside it are the source's)")
+    exp.add_argument("--blend", type=numbers.seconds, metavar="S", default=0.0,
+                     help="with --whole-clip: cross-fade the window's first and last S seconds "
+                          "from the capture (default 0: the window is the motion as it is)")
     exp.add_argument("--t0", type=numbers.seconds, metavar="S",
-                     help=".csv/.mot: first time written; .bvh: the import's --t0")
+                     help=".csv/.mot: first time written; .bvh/.amc: start of the source window "
+                          "(default: the window the motion records)")
     exp.add_argument("--t1", type=numbers.seconds, metavar="S",
-                     help=".csv/.mot: last time written; .bvh: the import's --t1")
+                     help=".csv/.mot: last time written; .bvh/.amc: end of the source window")
     exp.add_argument("-o", "--out", "--output", dest="output", required=True, metavar="OUT",
-                     help="file to write: .bvh, .csv or .mot")
+                     help="file to write: .amc, .bvh, .csv or .mot")
     exp.add_argument("--overwrite", action="store_true", help="replace an existing output file")
     exp.add_argument("--json", action="store_true", help="print a final JSON summary line")
     exp.set_defaults(func=_export)
@@ -147,7 +152,8 @@ def contact_phases(path, model_spec, *, skeleton=None) -> list[dict]:
 
 
 # --------------------------------------------------------------------------- export
-EXPORT_FORMATS = (".bvh", ".csv", ".mot")
+EXPORT_FORMATS = (".amc", ".bvh", ".csv", ".mot")
+SOURCE_FORMATS = (".amc", ".bvh")       # written back onto the source skeleton
 
 
 def _coordinate_units(model, labels) -> dict[str, str]:
@@ -187,28 +193,18 @@ def _export(args: argparse.Namespace) -> int:
         raise OcpError("is a directory; give a file name", source=out)
     if out.exists() and not args.overwrite:
         raise OcpError("already exists; pass --overwrite to replace it", source=out)
-    if fmt == ".bvh":
-        if not args.source:
-            raise OcpError("writing .bvh needs --source, the BVH the motion was imported from",
-                           source=out)
-        src = Path(args.source)
-        kind = src.suffix.lower()
-        if kind in (".amc", ".asf"):
-            raise OcpError("writing back onto an ASF/AMC skeleton is not supported; give the "
-                           ".bvh the motion was imported from, or export .csv or .mot",
-                           source=src)
-        if kind != ".bvh":
-            raise OcpError("is not a BVH; writing .bvh needs the BVH skeleton the motion was "
-                           "imported from", source=src)
-        if args.skeleton:
-            raise OcpError("--skeleton is only for .amc sources", source=args.skeleton)
+    if fmt in SOURCE_FORMATS:
+        from .export_source import check_source_args  # start-up (retargeting, the writers)
+        src = check_source_args(args, out, fmt)
     else:
         extra = [flag for flag, v in (("--source", args.source), ("--mapping", args.mapping),
                                       ("--skeleton", args.skeleton),
-                                      ("--no-scale", args.no_scale)) if v]
+                                      ("--no-scale", args.no_scale),
+                                      ("--whole-clip", args.whole_clip),
+                                      ("--blend", args.blend)) if v]
         if extra:
             raise OcpError(f"{', '.join(extra)} {'is' if len(extra) == 1 else 'are'} only for "
-                           ".bvh output", source=out)
+                           ".bvh or .amc output", source=out)
 
     motion_path = Path(args.motion)
     table = read_motion(motion_path)
@@ -224,31 +220,10 @@ def _export(args: argparse.Namespace) -> int:
                        "model the motion belongs to", source=motion_path)
 
     summary: dict = {}
-    if fmt == ".bvh":
-        from ..motion.bvh import format_bvh  # start-up
-        from ..motion.retarget import retarget  # start-up
-        from ..motion.to_source import apply_to_source  # start-up
-
-        missing = [c for c in model.independent_coordinates if c not in table.labels]
-        if missing:
-            raise OcpError(f"missing columns for model coordinates: {', '.join(missing)}",
-                           source=motion_path)
-        table.select(list(model.independent_coordinates)).check_finite()
-        source = read_motion(src)
-        t0 = float(table.time[0]) if args.t0 is None else args.t0
-        t1 = float(table.time[-1]) if args.t1 is None else args.t1
-        # The import again, on the same window: how each source joint sits on
-        # its model body, which apply_to_source carries onto the new motion.
-        result = retarget(source, model, mapping=args.mapping, t0=t0, t1=t1,
-                          scale=not args.no_scale)
-        back = apply_to_source(source, table, result)
-        text = format_bvh(back)
-        frames = back.n_frames
-        summary.update(source=str(src), mapping=result.report["mapping"],
-                       source_window=result.report["time"],
-                       reference_rms_m=result.report["marker_rms_m"],
-                       frame_time=back.frame_time,
-                       driven_joints=[name for name, _ in result.mapping.segments])
+    if fmt in SOURCE_FORMATS:
+        from .export_source import write_back  # start-up
+        text, frames, written = write_back(args, table, model, motion_path, src, fmt)
+        summary.update(written)
     else:
         if args.t0 is not None or args.t1 is not None:
             lo = float(table.time[0]) if args.t0 is None else args.t0
@@ -275,7 +250,7 @@ def _export(args: argparse.Namespace) -> int:
         print(json_out.dumps(summary))
         return 0
     line = f"{out}: {frames} frames as {fmt[1:]}"
-    if fmt == ".bvh":
+    if fmt in SOURCE_FORMATS:
         line += (f" on {src.name} (mapping {Path(summary['mapping']).stem}; driven joints: "
                  f"{', '.join(summary['driven_joints'])})")
     else:

@@ -26,6 +26,7 @@ import sys
 from pathlib import Path
 
 from ..errors import OcpError
+from ..motion.capture_window import CaptureWindow
 from ..motion.fitted_body import body_beside, header_entries, implausible_sizes
 from . import json_out, numbers
 
@@ -131,7 +132,10 @@ def _import(args: argparse.Namespace) -> int:
     if not sized:
         model_out = None
     # Everything is computed before anything is written.
-    meta = header_entries(model_out, out, args.model) if model_out is not None else None
+    meta = header_entries(model_out, out, args.model) if model_out is not None else {}
+    clip = report.get("clip") or {}
+    meta.update(CaptureWindow(float(table.time[0]), float(table.time[-1]), clip.get("frames"),
+                              clip.get("frame_time")).header())
     text = format_sto(table, in_degrees=True, rotational=rotational_coordinates(model),
                       name=table.name, metadata=meta)
     if model_out is not None:

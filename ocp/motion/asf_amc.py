@@ -34,6 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import MotionError
+from ..io.atomic import atomic_write_text
 from .bvh import resolve_length_unit
 from .tables.common import read_lines
 from .tables.skeleton_motion import SkeletonJoint, SkeletonMotion, SourceSkeleton, euler_matrix
@@ -331,3 +332,38 @@ def read_amc(path: str | os.PathLike, skeleton: SourceSkeleton | str | os.PathLi
     for name, count in missing_total.items():
         notes.append(f"bone {name} is missing from {count} frame(s); its angles were set to 0")
     return SkeletonMotion(skeleton, np.array(frames), frame_time, str(path), tuple(notes))
+
+
+def _num(x: float) -> str:
+    # Ten significant digits: a value read from a CMU file (six digits) prints back unchanged.
+    text = format(float(x), ".10g")
+    return "0" if text == "-0" else text
+
+
+def format_amc(motion: SkeletonMotion) -> str:
+    """The AMC text of ``motion`` (an ASF skeleton's): ``:FULLY-SPECIFIED``,
+    ``:DEGREES``, then per frame its number (from 1) and one line per bone
+    that has dof, its values in the ASF's dof order (angles in degrees,
+    translations in ASF length units).  :func:`read_amc` reads it back."""
+    sk = motion.skeleton
+    if sk.format != "asf":
+        raise MotionError("an AMC motion needs an ASF skeleton; this one is "
+                          f"{sk.format.upper()}", source=motion.source)
+    frames = np.asarray(motion.frames, float)
+    if not np.all(np.isfinite(frames)):
+        raise MotionError("the motion holds non-finite values; nothing written",
+                          source=motion.source)
+    scale = np.array([sk.length_unit if c.endswith("position") else 1.0
+                      for j in sk.joints for c in j.channels])
+    values = frames / scale
+    bones = [(j.name, sk.channel_slices[i]) for i, j in enumerate(sk.joints) if j.channels]
+    out = [f"# written by ocp from {motion.source}", ":FULLY-SPECIFIED", ":DEGREES"]
+    for k, row in enumerate(values.tolist(), start=1):
+        out.append(str(k))
+        out += [f"{name} " + " ".join(_num(v) for v in row[sl]) for name, sl in bones]
+    return "\n".join(out) + "\n"
+
+
+def write_amc(path: str | os.PathLike, motion: SkeletonMotion) -> Path:
+    """Write ``motion`` as AMC (:func:`format_amc`), atomically."""
+    return atomic_write_text(path, format_amc(motion))

@@ -85,6 +85,11 @@ def _displace(model: Model, q: np.ndarray, d: np.ndarray, source) -> np.ndarray:
     return out
 
 
+def displaced(model: Model, q: np.ndarray, d: np.ndarray, source=None) -> np.ndarray:
+    """q (n, nq) with the root moved by the ground vectors d (n, 3)."""
+    return _displace(model, q, d, source if source is not None else model.name)
+
+
 def on_ground(model: Model, times, q, settings: ContactDetection | None = None, *,
               move_floor: bool = True, source=None) -> GroundedMotion:
     """The capture ``q`` (n, nq) put on the ground plane (module doc);

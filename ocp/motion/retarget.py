@@ -421,6 +421,9 @@ def retarget(source, model: Model | str | os.PathLike, *, mapping=None, skeleton
         "mapping": mp.label,
         "frames": rep.frames,
         "time": [float(time[0]), float(time[-1])],
+        # the clip the window was cut from (export splices back into it)
+        "clip": ({"frames": whole.n_frames, "frame_time": whole.frame_time}
+                 if isinstance(whole, SkeletonMotion) else None),
         "marker_rms_m": rep.rms_m,
         "marker_max_m": rep.max_m,
         "worst_frame_rms_m": rep.worst_frame_rms_m,

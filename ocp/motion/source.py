@@ -24,6 +24,7 @@ from .contact_file import contact_phases_from_file
 from .contacts import (ContactDetection, ContactPhase, DetectedPhase, GroundFit, contact_point_tracks,
                        detect_contact_phases)
 from .coordinates import model_coordinates
+from .capture_window import CaptureWindow, recorded_window
 from .floor import GroundedMotion, on_ground
 from .sto import read_sto
 from .tables.coordinates import CoordinateTable
@@ -58,6 +59,7 @@ class Capture:
     files: tuple[str, ...] = field(default=())     # the input files it came from
     ground: GroundedMotion | None = None          # how a file's capture was put on the ground
     detected: bool = False                        # its phases were detected (not given)
+    window: CaptureWindow | None = None           # the part of the capture it is (capture_window)
 
     @property
     def duration(self) -> float:
@@ -155,4 +157,12 @@ def load_capture(model: Model, spec: MotionSpec, *, detect: bool = True,
             notes.append(f"detected {len(phases)} contact phases")
     else:
         phases = ()
-    return Capture(times, q, phases, tuple(notes), label, builtin, files, ground, detected)
+    window = None
+    if not builtin:
+        # The capture's times are the file's (an import keeps them); a file
+        # without a record is its own capture.
+        whole = recorded_window(table.metadata, spec.source) or CaptureWindow(t0, float(times[-1]))
+        window = whole.narrowed(t0, float(times[-1]),
+                                shift_m=ground.shift_m if ground is not None else 0.0,
+                                belt=ground.belt if ground is not None else None)
+    return Capture(times, q, phases, tuple(notes), label, builtin, files, ground, detected, window)

@@ -299,7 +299,8 @@ def format_sto(table: CoordinateTable, *, in_degrees: bool | None = None,
 
 
 def write_sto(path: str | os.PathLike, table: CoordinateTable, *, in_degrees: bool | None = None,
-              rotational: Sequence[str] | None = None, name: str | None = None) -> Path:
+              rotational: Sequence[str] | None = None, name: str | None = None,
+              metadata: dict[str, str] | None = None) -> Path:
     """Write ``table`` as an OpenSim storage file (atomically).
 
     The header is the classic one OpenSim's Storage and TimeSeriesTable both
@@ -309,4 +310,4 @@ def write_sto(path: str | os.PathLike, table: CoordinateTable, *, in_degrees: bo
     for the other unit converts the ``rotational`` columns.
     """
     return atomic_write_text(path, format_sto(table, in_degrees=in_degrees,
-                                              rotational=rotational, name=name))
+                                              rotational=rotational, name=name, metadata=metadata))

@@ -1,15 +1,20 @@
 """A converted motion written back onto the source skeleton (the way back
 of :mod:`ocp.motion.retarget`, for animators).
 
-:func:`apply_to_source` writes a converted motion onto the original BVH
-skeleton.  For every source joint the mapping ties to a model body
-(``segments``) it keeps, frame by frame, the joint's orientation relative to
-that body in the original retargeting, and applies it to the body's
-converted orientation; the root-most driven joint takes the pelvis's
-displacement the same way.  Joints not driven keep their original local
-rotations (arms, hands, neck and head for gait2392).  An unchanged motion
-therefore writes back the original channels (to round-off); a motion of
-another duration is matched by normalised time.
+:func:`apply_to_source` writes a converted motion onto the original
+skeleton: a BVH's, or an ASF's with its AMC motion.  For every source joint
+the mapping ties to a model body (``segments``) it keeps, frame by frame,
+the joint's orientation relative to that body in the original retargeting,
+and applies it to the body's converted orientation; the root-most driven
+joint takes the pelvis's displacement the same way.  A joint with fewer than
+three rotation dof (ASF knees, ankles, toes) takes the nearest rotation it
+can make (:func:`joint_angles`).  Joints not driven keep their original
+local rotations (arms, hands, neck and head for gait2392).  An unchanged
+motion therefore writes back the original channels (to round-off); a motion
+of another duration is matched by normalised time.
+
+:func:`splice` puts the written window back into the whole source clip:
+the frames before and after it are the source's own.
 """
 from __future__ import annotations
 
@@ -27,7 +32,8 @@ from .mapping import MotionMapping, load_mapping
 from .retarget import (Retargeting, default_target_points, source_point_names, source_points,
                        up_rotation)
 from .tables.coordinates import CoordinateTable
-from .tables.skeleton_motion import AXIS_INDEX, POSITION_CHANNELS, SkeletonMotion, euler_matrix
+from .tables.skeleton_motion import (AXIS_INDEX, POSITION_CHANNELS, SkeletonMotion, axis_rotation,
+                                     euler_matrix)
 
 
 def euler_angles(order: str, R: np.ndarray, near: np.ndarray | None = None) -> np.ndarray:
@@ -51,6 +57,35 @@ def euler_angles(order: str, R: np.ndarray, near: np.ndarray | None = None) -> n
     s2 = _closest(second, near)
     pick = (np.abs(s1 - near).sum(axis=-1) <= np.abs(s2 - near).sum(axis=-1))[..., None]
     return np.where(pick, s1, s2)
+
+
+def _one_axis(axis: str, L: np.ndarray) -> np.ndarray:
+    """The angle about ``axis`` whose rotation is closest to L (..., 3, 3):
+    it maximises trace(R(a)ᵀ L), i.e. minimises the angle between them."""
+    i, j = {"X": (1, 2), "Y": (2, 0), "Z": (0, 1)}[axis]
+    return np.arctan2(L[..., j, i] - L[..., i, j], L[..., i, i] + L[..., j, j])
+
+
+def joint_angles(order: str, R: np.ndarray, near: np.ndarray) -> np.ndarray:
+    """Angles (radians, (..., len(order))) of a body-fixed sequence of one,
+    two or three axes whose rotation is ``R`` — or, with fewer than three
+    axes (ASF knees and ankles), closest to it (the nearest rotation the
+    joint can make; alternating exact one-axis solutions, which converge for
+    the small out-of-axis parts of a retargeted motion).  Each angle is the
+    2π shift closest to ``near``."""
+    if len(order) == 3:
+        return euler_angles(order, R, near)
+    R = np.asarray(R, float)
+    near = np.asarray(near, float)
+    if len(order) == 1:
+        return _closest(_one_axis(order, R)[..., None], near)
+    a, b = near[..., 0].copy(), near[..., 1].copy()
+    for _ in range(30):
+        Rb = axis_rotation(order[1], b)
+        a = _one_axis(order[0], R @ np.swapaxes(Rb, -1, -2))
+        Ra = axis_rotation(order[0], a)
+        b = _one_axis(order[1], np.swapaxes(Ra, -1, -2) @ R)
+    return _closest(np.stack([a, b], axis=-1), near)
 
 
 def _wrap(a: np.ndarray) -> np.ndarray:
@@ -91,8 +126,9 @@ def apply_to_source(source_motion: SkeletonMotion | str | os.PathLike,
     """
     if isinstance(source_motion, (str, os.PathLike)):
         source_motion = read_bvh(source_motion)
-    if not isinstance(source_motion, SkeletonMotion) or source_motion.skeleton.format != "bvh":
-        raise MotionError("writing back needs the source BVH motion",
+    if not isinstance(source_motion, SkeletonMotion) or \
+            source_motion.skeleton.format not in ("bvh", "asf"):
+        raise MotionError("writing back needs the source skeleton motion (BVH, or AMC with its ASF)",
                           source=getattr(source_motion, "source", None))
     if isinstance(mapping, Retargeting):
         model = mapping.model if model is None else model
@@ -115,9 +151,9 @@ def apply_to_source(source_motion: SkeletonMotion | str | os.PathLike,
     sk = source_motion.skeleton
     for name, _ in resolved.segments:
         j = sk.joint(name)
-        if len(j.rotation_order) != 3:
-            raise MotionError(f"joint {name} has {len(j.rotation_order)} rotation channels; "
-                              "writing back needs 3", source=source_motion.source)
+        if not j.rotation_order:
+            raise MotionError(f"joint {name} has no rotation channels; a joint the mapping "
+                              "drives (segments) needs at least one", source=source_motion.source)
 
     rot = rotational_coordinates(model)
     ref = reference.to_radians(rot)
@@ -163,14 +199,15 @@ def apply_to_source(source_motion: SkeletonMotion | str | os.PathLike,
             B_new = Rt @ P_new[body][0]
             offset = np.einsum("nji,njk->nik", B_ref, R_world[:, i])
             Rw = B_new @ offset
+            pre = np.asarray(j.pre_rotation, float)
             if parent < 0:
-                local = Rw
+                local = pre.T @ Rw
             else:
-                local = np.einsum("nji,njk->nik", new_R[:, parent], Rw)
+                local = pre.T @ np.einsum("nji,njk->nik", new_R[:, parent], Rw)
             chans = list(j.channels)
             rot_idx = [chans.index(c + "rotation") for c in j.rotation_order]
             near = np.radians(out[:, sl][:, rot_idx])
-            angles = euler_angles(j.rotation_order, local, near)
+            angles = joint_angles(j.rotation_order, local, near)
             block = out[:, sl].copy()
             block[:, rot_idx] = np.degrees(angles)
             if i == top:
@@ -214,3 +251,40 @@ def _depth(sk, i: int) -> int:
         i = sk.parent_indices[i]
         d += 1
     return d
+
+
+def splice(source_motion: SkeletonMotion, window: SkeletonMotion, first: int, last: int, *,
+           blend_frames: int = 0) -> SkeletonMotion:
+    """The whole ``source_motion`` with its frames ``first..last`` (both
+    included) replaced by ``window``'s frames (which may be more or fewer:
+    a conversion that changed the duration lengthens or shortens the clip).
+    The frames outside are the source's, unchanged.  ``blend_frames`` > 0
+    cross-fades the window's first and last that many frames from the
+    capture's (a smoothstep weight, channel by channel, angles the short way
+    round), so the seams do not jump; the window's middle is the written
+    motion."""
+    n = source_motion.n_frames
+    if not 0 <= first <= last < n:
+        raise MotionError(f"frames {first}–{last} are not inside the clip's 0–{n - 1}",
+                          source=source_motion.source)
+    if window.skeleton is not source_motion.skeleton and \
+            window.skeleton.channel_labels != source_motion.skeleton.channel_labels:
+        raise MotionError("the window is not on the source's skeleton", source=window.source)
+    frames = np.asarray(source_motion.frames)
+    written = np.array(window.frames, float)
+    m = written.shape[0]
+    k = min(int(blend_frames), m // 2, last - first + 1)
+    if k > 0:
+        rot = np.array([c.endswith("rotation") for c in source_motion.skeleton.channel_labels])
+        x = (np.arange(k) + 1.0) / (k + 1)
+        w = (x * x * (3 - 2 * x))[:, None]           # 0 → 1, the capture's side first
+        for rows, captured in ((np.arange(k), frames[first:first + k]),
+                               (np.arange(m - 1, m - 1 - k, -1), frames[last - np.arange(k)])):
+            d = written[rows] - captured
+            d[:, rot] = (d[:, rot] + 180.0) % 360.0 - 180.0
+            written[rows] = captured + w * d
+    out = np.concatenate([frames[:first], written, frames[last + 1:]])
+    notes = tuple(window.warnings) + (f"frames {first}–{last} of {n} replaced by {m} written "
+                                      f"frames" + (f", {k} blended at each seam" if k else ""),)
+    return SkeletonMotion(source_motion.skeleton, out, source_motion.frame_time,
+                          source_motion.source, notes)

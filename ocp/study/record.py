@@ -107,12 +107,16 @@ def run_metrics(sol: Solution, model, *, effector: str | None = None) -> dict:
 
 
 def write_record(out: Path, sol: Solution, problem: ConversionProblem, extra: dict | None = None,
-                 notes=(), *, effector: str | None = None) -> RunRecord:
+                 notes=(), *, effector: str | None = None,
+                 motion_header: dict[str, str] | None = None) -> RunRecord:
     """Write a run's folder, ``metrics.json`` last; ``effector`` names the
-    task block's effector point (None: the foot point that rises highest)."""
+    task block's effector point (None: the foot point that rises highest);
+    ``motion_header``: extra entries of motion.mot's header (the capture's
+    window, :mod:`ocp.motion.capture_window`)."""
     out = Path(out)
     rotational = [c for c, r in zip(sol.coordinates, sol.rotational) if r]
-    files = [write_sto(out / "motion.mot", motion_table(sol), in_degrees=True, rotational=rotational),
+    files = [write_sto(out / "motion.mot", motion_table(sol), in_degrees=True, rotational=rotational,
+                       metadata=motion_header),
              sol.save(out / "solution"),
              atomic_write_text(out / "model.json", dumps_model(problem.model)),
              atomic_write_text(out / "options.yaml", dump_yaml(problem.options))]

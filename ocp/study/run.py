@@ -102,7 +102,11 @@ def _convert(job: ConvertJob, out: Path, events: SolverEvents) -> RunRecord:
         notes.append(f"the initial {init['method']} solve (the starting point) ended with {init['status']}")
     extra = {"wall_total_s": time.perf_counter() - wall0, "motion": job.motion.source,
              "model_source": job.model_source, "body_changes": changed.record}
-    return write_record(out, sol, problem, extra, notes, effector=job.effector)
+    header = cap.window.header() if cap.window is not None else None
+    if header:
+        extra["capture_window"] = header
+    return write_record(out, sol, problem, extra, notes, effector=job.effector,
+                        motion_header=header)
 
 
 def _external_loads(model, loads_file, times):

@@ -163,12 +163,12 @@ def test_bad_input_is_one_line_and_writes_nothing(tmp_path, capsys):
     cases = [
         (mot, [], bvh, f"ocp: error: {bvh}: writing .bvh needs --source, the BVH the motion was imported from"),
         (missing, [], csv, f"ocp: error: {missing}: file not found"),
-        (mot, [], fbx, f"ocp: error: {fbx}: unknown output type '.fbx'; give .bvh, .csv or .mot"),
-        # writing back onto ASF/AMC is not supported (checked before anything is read)
+        (mot, [], fbx, f"ocp: error: {fbx}: unknown output type '.fbx'; give .amc, .bvh, .csv or .mot"),
+        # an AMC source is written back as AMC (checked before anything is read)
         (mot, ["--source", amc, "--skeleton", tmp_path / "s.asf"], bvh,
-         f"ocp: error: {amc}: writing back onto an ASF/AMC skeleton is not supported…"),
+         f"ocp: error: {amc}: is an AMC motion: it is written back as .amc (-o OUT.amc)"),
         # BVH-only options with another output, and a motion the model does not fit
-        (mot, ["--source", tmp_path / "s.bvh"], csv, f"ocp: error: {csv}: --source is only for .bvh output"),
+        (mot, ["--source", tmp_path / "s.bvh"], csv, f"ocp: error: {csv}: --source is only for .bvh or .amc output"),
         (alien, [], csv, f"ocp: error: {alien}: columns the model '3DGaitModel2392' lacks: elbow_flex…"),
     ]
     for motion, extra, out, expected in cases:

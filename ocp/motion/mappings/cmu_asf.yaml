@@ -40,3 +40,14 @@ scaling:
   - {name: shank_r, bodies: [tibia_r], pairs: [[rtibia, rfoot]]}
   - {name: foot_r, bodies: [talus_r, calcn_r, toes_r], pairs: [[rfoot, rtoes]]}
   - {name: torso, bodies: [torso], pairs: [[root, lowerneck], [lhumerus, rhumerus]]}
+segments:
+  pelvis: root
+  femur_l: lfemur
+  tibia_l: ltibia
+  calcn_l: lfoot
+  toes_l: ltoes
+  femur_r: rfemur
+  tibia_r: rtibia
+  calcn_r: rfoot
+  toes_r: rtoes
+  torso: lowerback

@@ -1,0 +1,115 @@
+"""Which part of a capture a motion is: its window travels with it.
+
+``ocp motion import --t0 --t1`` records in the motion's header the window it
+imported (:data:`WINDOW_KEY`: first and last frame time, in the capture's
+own time) and the clip it was cut from (:data:`CLIP_KEY`: the source's frame
+count and frame time).  ``ocp convert`` carries the record into its
+``motion.mot``, narrowed to the span it converted, and adds how it moved the
+capture onto the ground plane (:data:`SHIFT_KEY`, :data:`BELT_KEY`;
+:func:`ocp.motion.floor.on_ground`).  The converted motion's own times start
+at the window's start but its duration may differ (a conversion with a free
+duration); ``ocp motion export`` therefore takes the source window from the
+record, not from the motion's time span, and puts the motion back where the
+capture was before it went onto the plane (:func:`off_ground`).
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import MotionError
+from ..model.types import Model
+from .floor import displaced
+
+WINDOW_KEY = "ocp_capture_window"
+CLIP_KEY = "ocp_capture_clip"
+SHIFT_KEY = "ocp_capture_shift_m"
+BELT_KEY = "ocp_capture_belt"
+
+
+def _text(x: float) -> str:
+    return repr(float(x))
+
+
+@dataclass(frozen=True)
+class CaptureWindow:
+    """The capture's window [t0, t1] (s, the capture's times), the clip's
+    frame count and frame time (None when the source has no frames: a
+    coordinate file), and the floor shift and belt a conversion applied."""
+    t0: float
+    t1: float
+    frames: int | None = None
+    frame_time: float | None = None
+    shift_m: float = 0.0
+    belt: tuple[float, float] | None = None
+
+    def header(self) -> dict[str, str]:
+        out = {WINDOW_KEY: f"{_text(self.t0)} {_text(self.t1)}"}
+        if self.frames is not None and self.frame_time is not None:
+            out[CLIP_KEY] = f"{self.frames} {_text(self.frame_time)}"
+        if self.shift_m:
+            out[SHIFT_KEY] = _text(self.shift_m)
+        if self.belt is not None:
+            out[BELT_KEY] = f"{_text(self.belt[0])} {_text(self.belt[1])}"
+        return out
+
+    def narrowed(self, t0: float, t1: float, *, shift_m: float = 0.0,
+                 belt: tuple[float, float] | None = None) -> "CaptureWindow":
+        """The record of the part [t0, t1] of this window, moved as said."""
+        return CaptureWindow(float(t0), float(t1), self.frames, self.frame_time,
+                             float(shift_m), None if belt is None else tuple(map(float, belt)))
+
+
+def _numbers(metadata: Mapping[str, str], key: str, n: int, source) -> list[float] | None:
+    raw = metadata.get(key)
+    if raw is None:
+        return None
+    words = str(raw).split()
+    try:
+        values = [float(w) for w in words]
+    except ValueError:
+        values = []
+    if len(values) != n or not all(math.isfinite(v) for v in values):
+        raise MotionError(f"expected {n} number{'s' if n > 1 else ''}, got {raw!r}", source=source,
+                          where=key)
+    return values
+
+
+def recorded_window(metadata: Mapping[str, str], source=None) -> CaptureWindow | None:
+    """The record in a motion's header, or None when it has none."""
+    window = _numbers(metadata, WINDOW_KEY, 2, source)
+    if window is None:
+        return None
+    t0, t1 = window
+    if not t1 >= t0:
+        raise MotionError(f"the window ends ({t1:g} s) before it starts ({t0:g} s)", source=source,
+                          where=WINDOW_KEY)
+    clip = _numbers(metadata, CLIP_KEY, 2, source)
+    frames = frame_time = None
+    if clip is not None:
+        if not (clip[0] >= 1 and clip[0] == int(clip[0]) and clip[1] > 0):
+            raise MotionError(f"expected a frame count and a positive frame time, got "
+                              f"{metadata[CLIP_KEY]!r}", source=source, where=CLIP_KEY)
+        frames, frame_time = int(clip[0]), clip[1]
+    shift = _numbers(metadata, SHIFT_KEY, 1, source)
+    belt = _numbers(metadata, BELT_KEY, 2, source)
+    return CaptureWindow(t0, t1, frames, frame_time, shift[0] if shift else 0.0,
+                         tuple(belt) if belt else None)
+
+
+def off_ground(model: Model, times, q: np.ndarray, record: CaptureWindow) -> np.ndarray:
+    """q (n, nq) of a converted motion back where the capture was: the
+    floor shift taken off and the treadmill's belt put back (the inverse of
+    :func:`ocp.motion.floor.on_ground`)."""
+    t = np.asarray(times, float)
+    d = np.zeros((len(t), 3))
+    d[:, 1] = -record.shift_m
+    if record.belt is not None:
+        d[:, 0] = record.belt[0] * (t - record.t0)
+        d[:, 2] = record.belt[1] * (t - record.t0)
+    if not d.any():
+        return np.asarray(q, float)
+    return displaced(model, q, d)

@@ -1,0 +1,93 @@
+"""The capture window record (header round trip, one-line errors), the way
+back off the ground plane, and the nearest angles of a joint with fewer
+than three rotation dof."""
+import math
+
+import numpy as np
+import pytest
+
+from ocp.errors import MotionError
+from ocp.model import load_model
+from ocp.motion.capture_window import (BELT_KEY, CLIP_KEY, SHIFT_KEY, WINDOW_KEY, CaptureWindow,
+                                       off_ground, recorded_window)
+from ocp.motion.floor import displaced
+from ocp.motion.tables.skeleton_motion import axis_rotation, euler_matrix
+from ocp.motion.to_source import joint_angles
+
+
+def test_header_round_trip():
+    rec = CaptureWindow(1.0333333, 2.5, 358, 1 / 30, -0.0458, (0.1, -0.02))
+    assert recorded_window(rec.header()) == rec
+    part = rec.narrowed(1.5, 2.0)
+    assert (part.t0, part.t1, part.frames, part.shift_m, part.belt) == (1.5, 2.0, 358, 0.0, None)
+    assert set(part.header()) == {WINDOW_KEY, CLIP_KEY}
+    assert recorded_window({"other": "1"}) is None
+    assert set(CaptureWindow(0.0, 1.0).header()) == {WINDOW_KEY}
+
+
+@pytest.mark.parametrize("key, value, expected", [
+    (WINDOW_KEY, "1 2 3", "expected 2 numbers, got '1 2 3'"),
+    (WINDOW_KEY, "2 1", "the window ends (1 s) before it starts (2 s)"),
+    (CLIP_KEY, "0 0.01", "expected a frame count and a positive frame time, got '0 0.01'"),
+    (SHIFT_KEY, "nan", "expected 1 number, got 'nan'"),
+    (BELT_KEY, "1", "expected 2 numbers, got '1'"),
+])
+def test_bad_records_name_their_key(key, value, expected):
+    header = {WINDOW_KEY: "1 2", key: value}
+    with pytest.raises(MotionError) as e:
+        recorded_window(header, "m.mot")
+    assert e.value.line() == f"m.mot: {key}: {expected}"
+
+
+def test_off_ground_undoes_the_floor_shift_and_belt():
+    model = load_model("default")
+    names = list(model.independent_coordinates)
+    t = np.linspace(2.0, 3.0, 11)
+    rng = np.random.default_rng(3)
+    q = rng.normal(size=(t.size, len(names)))
+    rec = CaptureWindow(2.0, 3.0, shift_m=-0.046, belt=(1.15, -0.1))
+    # what ocp.motion.floor.on_ground does: lowered by the shift, the belt taken out
+    d = np.zeros((t.size, 3))
+    d[:, 1] = rec.shift_m
+    d[:, 0], d[:, 2] = -1.15 * (t - 2.0), 0.1 * (t - 2.0)
+    on_plane = displaced(model, q, d)
+    back = off_ground(model, t, on_plane, rec)
+    assert np.allclose(back, q, atol=1e-12)
+    ty = names.index("pelvis_ty")
+    assert np.allclose(on_plane[:, ty] - q[:, ty], -0.046)
+    assert np.array_equal(off_ground(model, t, q, CaptureWindow(2.0, 3.0)), q)   # nothing moved
+
+
+@pytest.mark.parametrize("order", ["X", "Z", "XZ", "ZX", "YX", "XYZ", "ZYX"])
+def test_joint_angles_exact_when_the_joint_can_make_the_rotation(order):
+    rng = np.random.default_rng(len(order) * 7 + ord(order[0]))
+    a = rng.uniform(-1.2, 1.2, size=(50, len(order)))
+    R = euler_matrix(order, a)
+    assert np.allclose(joint_angles(order, R, a + 0.3), a, atol=1e-9)
+    # the 2π shift nearest to `near`
+    assert np.allclose(joint_angles(order, R, a + 2 * math.pi), a + 2 * math.pi, atol=1e-9)
+
+
+def test_joint_angles_nearest_rotation_with_fewer_dof():
+    rng = np.random.default_rng(5)
+    a = rng.uniform(-1.0, 1.0, size=(40, 2))
+    tilt = axis_rotation("Y", rng.uniform(-0.1, 0.1, size=40))    # what an XZ joint cannot do
+    R = euler_matrix("XZ", a) @ tilt
+    got = joint_angles("XZ", R, np.zeros((40, 2)))
+
+    def gap(b):
+        d = np.einsum("nji,njk->nik", euler_matrix("XZ", b), R)
+        return np.arccos(np.clip((np.trace(d, axis1=1, axis2=2) - 1) / 2, -1, 1))
+
+    # no nearby pair of angles is closer to R
+    base = gap(got)
+    for step in ([1e-4, 0], [-1e-4, 0], [0, 1e-4], [0, -1e-4]):
+        assert np.all(gap(got + np.array(step)) >= base - 1e-12)
+    assert base.max() <= 0.1 + 1e-9
+    # one axis: the closed form is the nearest angle
+    R1 = axis_rotation("X", a[:, 0]) @ tilt
+    one = joint_angles("X", R1, np.zeros((40, 1)))[:, 0]
+    grid = one[:, None] + np.linspace(-1e-3, 1e-3, 21)[None, :]
+    g = [np.arccos(np.clip((np.trace(np.einsum("nji,njk->nik", axis_rotation("X", grid[:, k]), R1),
+                                     axis1=1, axis2=2) - 1) / 2, -1, 1)) for k in range(21)]
+    assert np.all(np.argmin(np.array(g), axis=0) == 10)

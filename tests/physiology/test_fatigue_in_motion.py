@@ -241,3 +241,29 @@ def test_the_run_folder_shows_the_state_along_the_motion(tmp_path):
     assert 0.99 < f.data[0, 0] < 1.0 and np.all(np.diff(f.data[:, 0]) < 0)   # the first point is past t = 0
     back = Solution.load(sol.save(tmp_path / "solution"))
     assert back.state_columns == sol.state_columns
+
+
+def test_a_real_kick_fatigues_while_it_runs(tmp_path, capsys):
+    """The CMU 10_01 soccer kick (a real capture, packaged) converted with
+    the right leg's muscles fatiguing inside the motion, the clock sped up
+    20 × (the 1 s kick fatigues as 20 s of work would): it converges, and
+    the run folder shows the chosen muscles that work above the threshold
+    losing force along the kick (measured: 0.96–0.99 at the end, those that
+    never cross it stay at 1; docs/fatigue.md, "On the default model and a
+    real kick")."""
+    import json
+
+    from ocp.motion.read import read_motion
+    opts = tmp_path / "fatigue.yaml"
+    opts.write_text("fatigue:\n  muscles: [right_leg]\n  time_scale: 20\n")
+    out = tmp_path / "run"
+    assert main(["convert", "default", "soccer-kick", "--options", str(opts), "-o", str(out)]) == 0
+    capsys.readouterr()
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["converged"] and m["tau_ext_rms"] < 0.1 and m["balance_residual_rms"] < 0.1
+    assert m["ground_penetration_max_m"] < 0.005
+    f = read_motion(out / "fatigue_force_scale.sto")
+    assert f.labels and all(name.endswith("_r") for name in f.labels)     # the right leg's only
+    assert np.all(f.data[-1] <= f.data[0] + 1e-9)                         # none gained force
+    assert np.sum(f.data[-1] < 0.99) >= 5                                  # those that worked lost it
+    assert np.min(f.data[-1]) < 0.97 and np.all(f.data > 0.5)

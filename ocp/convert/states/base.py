@@ -37,6 +37,12 @@ class State:
     meaning: ClassVar[str] = ""
     drives_muscles: ClassVar[bool] = False
 
+    @property
+    def row_scale(self) -> float:
+        """The factor on the state's dynamics rows (rate − derivative), so
+        that they are of the state's own order whatever its clock."""
+        return 1.0
+
     @classmethod
     def from_options(cls, options) -> "State | None":
         """The state as ``options`` (ConversionOptions) set it, or None."""
@@ -94,7 +100,7 @@ class StateDynamics(PointConstraint):
         return self.state.size(tr)
 
     def rows(self, pt):
-        return pt.state(f"{self.state.name}_rate") - self.state.derivative(pt)
+        return self.state.row_scale * (pt.state(f"{self.state.name}_rate") - self.state.derivative(pt))
 
     def row_label(self, tr, i: int) -> str:
         return self.state.label(tr, i) if hasattr(self.state, "label") else str(i)

@@ -101,6 +101,14 @@ class FatigueState(State):
         m = column.shape[0] // self.model.n_states
         return ca.reshape(column, m, self.model.n_states).T
 
+    @property
+    def row_scale(self) -> float:
+        # The rate is time_scale × the model's: its rows divided by it are
+        # the model's own, however much the clock is sped up (at time_scale
+        # 20 IPOPT stalled on the real soccer kick with the rows unscaled and
+        # converged with them scaled; docs/fatigue.md).
+        return 1.0 / self.options.time_scale
+
     def derivative(self, pt):
         a = ca.vertcat(*[pt.activation[i] for i in self.indices])
         d = self.model.derivative(self._matrix(pt.state(self.name)), a.T)

@@ -56,9 +56,11 @@ class Baseline:
 
 
 def baseline_scenario(s: Scenario) -> Scenario:
-    """``s`` as its baseline runs it: no changes, no series, no figures."""
+    """``s`` as its baseline runs it: no changes, no fatigue (neither a
+    series nor the state inside the motion), no figures."""
     return replace(s, name=f"{s.name}-baseline", changes=Changes(), repetitions=None, report=(),
-                   motion=replace(s.motion, baseline=False), outputs=Outputs(effector=s.outputs.effector))
+                   options=replace(s.options, fatigue=None), motion=replace(s.motion, baseline=False),
+                   outputs=Outputs(effector=s.outputs.effector))
 
 
 def key(s: Scenario) -> str:

@@ -79,6 +79,30 @@ def test_a_single_run_keeps_its_baseline_in_its_folder(tmp_path, capsys):
     assert not any(p.name.startswith(".") for p in tmp_path.iterdir())
 
 
+def test_the_baseline_is_the_unchanged_body_without_fatigue():
+    """What the baseline drops of a scenario: the body changes, the series,
+    the fatigue state inside the motion; what it keeps: the motion and the
+    other options (so a sweep over a body change shares one baseline)."""
+    from dataclasses import replace
+
+    from ocp.body import MuscleScale
+    from ocp.convert.options import ConversionOptions, TranscriptionOptions
+    from ocp.physics.fatigue import MotionFatigueOptions
+    from ocp.scenario import baseline as bl
+    from ocp.scenario.schema import Changes, MotionBlock, Scenario
+    s = Scenario("k", MotionBlock(builtin="soccer-kick-capture", baseline=True),
+                 changes=Changes(muscles=(MuscleScale("right_leg", 0.5),)),
+                 options=ConversionOptions(transcription=TranscriptionOptions(knot_spacing_s=0.1),
+                                           fatigue=MotionFatigueOptions()))
+    b = bl.baseline_scenario(s)
+    assert b.changes == Changes() and b.options.fatigue is None and not b.motion.baseline
+    assert b.options.transcription.knot_spacing_s == 0.1 and b.motion.builtin == "soccer-kick-capture"
+    weaker = replace(s, changes=Changes(muscles=(MuscleScale("right_leg", 0.2),)))
+    assert bl.key(weaker) == bl.key(s)                                  # shared by a body sweep
+    finer = replace(s, options=replace(s.options, transcription=TranscriptionOptions(knot_spacing_s=0.05)))
+    assert bl.key(finer) != bl.key(s)
+
+
 def test_a_baseline_in_inverse_mode_is_a_one_line_error(tmp_path, capsys):
     path = _with_baseline(tmp_path, sweep=False)
     path.write_text(path.read_text() + "mode: inverse\n")

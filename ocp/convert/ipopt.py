@@ -149,6 +149,8 @@ class IpoptSolver:
         wall = time.perf_counter() - t0
         st = solver.stats()
         status = str(st.get("return_status", "unknown"))
+        # the watch's own verdict when it stopped IPOPT (IPOPT says User_Requested_Stop)
+        status = {"stall": "Stalled", "plateau": "Feasible_Objective_Plateau"}.get(self.watch.stopped, status)
         if self.events is not None:
             self.events.solve_finished(status, int(st.get("iter_count", 0)))
         stats = {
@@ -171,7 +173,6 @@ class IpoptSolver:
         # weight × height, positions in m), so that nothing hides in it.
         stats["constraint_violation"] = float(max(np.max(lbg - g, initial=0.0), np.max(g - ubg, initial=0.0)))
         x = np.asarray(out["x"]).ravel()
-        status = {"stall": "Stalled", "plateau": "Feasible_Objective_Plateau"}.get(self.watch.stopped, status)
         if status not in _SUCCESS and self.watch.stopped != "signal":
             # One line for the user: why, and what is left (ocp.convert.watch).
             last = self.watch.history[-1] if self.watch.history else None

@@ -85,6 +85,7 @@ def check(loaded: Loaded, point: Point) -> Model:
     except ScenarioError as exc:
         raise ScenarioError(exc.what, source=loaded.path,
                             where=loaded.where(exc.where or "changes")) from None
+    _check_motion_fatigue(loaded, s, model)
     m = s.motion
     if m.builtin is not None and m.builtin not in NAMES:
         raise _at(loaded, "motion.builtin", f"unknown built-in motion {m.builtin!r}; expected one "
@@ -103,6 +104,25 @@ def check(loaded: Loaded, point: Point) -> Model:
     except OcpError as exc:
         raise _at(loaded, key, exc) from None
     return model
+
+
+def _check_motion_fatigue(loaded: Loaded, s: Scenario, model: Model) -> None:
+    """The options' fatigue inside the motion: not with a series (which
+    integrates fatigue between repetitions), and its selectors against the
+    model — at the scenario's key and line, before anything runs."""
+    fatigue = s.options.fatigue
+    if fatigue is None:
+        return
+    if s.series:
+        raise _at(loaded, "options.fatigue", "a series (changes.fatigue) integrates fatigue between "
+                                             "repetitions; fatigue inside the motion is for single "
+                                             "conversions: leave one of them out")
+    from ..convert.states.fatigue import FatigueState  # start-up: only with the fatigue state
+    try:
+        FatigueState(fatigue).check(model)
+    except OcpError as exc:
+        raise ScenarioError(exc.what, source=loaded.path,
+                            where=loaded.where(f"options.{exc.where or 'fatigue'}")) from None
 
 
 def imported_motion(loaded: Loaded, s: Scenario, model: Model, folder: Path):

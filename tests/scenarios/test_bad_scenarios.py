@@ -66,6 +66,13 @@ CASES = [
      ["outputs.effector (line 2)", "no contact point or marker 'nose'"]),
     ("window", "motion: {builtin: walk, t0: 1.0, t1: 0.5}\n", ["motion.t1 (line 1)", "must be later than t0"]),
     ("report-without-fatigue", "motion: walk\nreport: [1]\n", ["report (line 2)", "needs changes.fatigue"]),
+    ("in-motion-fatigue-selector", "motion: walk\noptions:\n  fatigue:\n    muscles: [wing_r]\n",
+     ["options.fatigue.muscles (line 4)", "'wing_r' matches no muscle"]),
+    ("series-and-in-motion-fatigue", "motion: walk\nrepetitions: 2\nchanges:\n  fatigue: {threshold: 0.5}\n"
+                                     "options:\n  fatigue: {threshold: 0.5}\n",
+     ["options.fatigue (line 6)", "leave one of them out"]),
+    ("baseline-in-inverse", "motion: {builtin: walk, baseline: true}\nmode: inverse\n",
+     ["motion.baseline is for mode: convert"]),
 ]
 
 

@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import json
+import sys
 from dataclasses import replace
 
 from ..body.changes import BodyChanges, MuscleScale
 from ..body.presets import PRESETS, preset
 from ..convert.options import ConversionOptions, load_options
 from ..errors import OcpError
+from ..io import signals
 from ..model.store import load_model
 from ..motion.source import MotionSpec
 from ..physics.fatigue import MODELS, FatigueOptions
@@ -66,7 +68,13 @@ def _series(args) -> int:
               f"{e['solve_wall_s']:.2f} s{toe}, tracking rms {e['tracking_rms_deg']:.2f}°, "
               f"lowest force scale {e['min_force_scale']:.4f}", flush=True)
 
-    rec = run_series(job, args.out, resume=args.resume, overwrite=args.overwrite, progress=line)
+    try:
+        rec = run_series(job, args.out, resume=args.resume, overwrite=args.overwrite, progress=line)
+    except (KeyboardInterrupt, signals.Interrupted):
+        # every finished repetition is checkpointed: say how to go on
+        print(f"ocp: the series in {args.out} keeps its finished repetitions; the same command with "
+              "--resume goes on from the last", file=sys.stderr)
+        raise
     weakest = sorted(zip(rec.force_scale, rec.muscles))[:5]
     print(json.dumps({"out": str(args.out), "repetitions": len(rec.repetitions), "resumed_after": rec.resumed_after,
                       "converged": rec.converged,

@@ -201,6 +201,8 @@ def _one(loaded: Loaded, point: Point, model, target: Path, hashes: dict, progre
             done_here = []          # repetitions solved by this process (a resumed series)
 
             def each(i, total, entry):
+                if not done_here and i > 1:
+                    progress(f"[{point.title}] resumed: repetitions 1–{i - 1} kept from the checkpoint")
                 done_here.append(i)
                 eta = (time.perf_counter() - t1) / len(done_here) * (total - i)
                 progress.overall(f"[{point.title}] repetition {i}/{total}: converged={entry.get('converged')} "

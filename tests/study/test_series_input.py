@@ -124,3 +124,19 @@ def test_resume_needs_the_checkpoint(tmp_path, capsys):
     err = capsys.readouterr().err
     assert rc == 2 and "holds series.json but no checkpoint.npz to resume from" in err
     assert (out / "series.json").read_text() == "{}"
+
+
+def test_an_interrupted_series_command_says_how_to_go_on(tmp_path, capsys, monkeypatch):
+    """Ctrl-C during ``ocp series``: exit 130 and a line saying that the
+    same command with --resume goes on (every finished repetition is
+    checkpointed)."""
+    import ocp.cli.series_cmd as series_cmd
+    from ocp.cli.main import main as cli
+
+    def interrupted(*a, **k):
+        raise KeyboardInterrupt
+    monkeypatch.setattr(series_cmd, "run_series", interrupted)
+    rc = cli(["series", "default", "front-kick", "-n", "3", "-o", str(tmp_path / "s")])
+    err = capsys.readouterr().err
+    assert rc == 130, err
+    assert "--resume" in err and err.rstrip().endswith("ocp: interrupted by SIGINT"), err

@@ -92,12 +92,14 @@ class MotionFatigueOptions(FatigueOptions):
         motion's (1: as the model says); > 1 lets a short capture stand for a
         long effort, e.g. 20 for a 1.5 s kick held as 30 s of work; 1 … 1000.
     """
-    muscles: tuple[str, ...] = ()
+    muscles: str | tuple[str, ...] = ()     # a selector or a list of them, as changes.muscles[].select
     initial: tuple[float, ...] | None = None
     time_scale: float = 1.0
 
     def __post_init__(self):
         super().__post_init__()
+        if isinstance(self.muscles, str):
+            object.__setattr__(self, "muscles", (self.muscles,))
         if self.rest_s != 0:
             raise ValueError("rest_s is the rest between repetitions of a series; inside one motion "
                              f"it must be 0, got {self.rest_s!r}")

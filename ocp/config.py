@@ -225,9 +225,11 @@ def _convert(value, tp, path: str, lines: Mapping, source):
     return value
 
 
-def from_dict(cls, data: Mapping, *, source=None, prefix: str = "", lines: Mapping | None = None):
+def from_dict(cls, data: Mapping, *, source=None, prefix: str = "", lines: Mapping | None = None,
+              also: tuple[str, ...] = ()):
     """Build dataclass ``cls`` from ``data``; unknown keys, wrong types and
-    missing required keys are one-line :class:`ScenarioError` s."""
+    missing required keys are one-line :class:`ScenarioError` s.  ``also``:
+    keys a caller took out of ``data`` before (named with the known ones)."""
     all_lines = dict(lines or {})
     if isinstance(data, _Located):
         for k, ln in data.lines.items():   # lines given by the caller win (see ocp/scenario/load.py)
@@ -243,8 +245,9 @@ def from_dict(cls, data: Mapping, *, source=None, prefix: str = "", lines: Mappi
         if name not in fields:
             line = all_lines.get(path)
             where = f"{path} (line {line})" if line else path
-            known = ", ".join(sorted(_yaml_name(f) for f in fields))
-            raise ScenarioError(f"unknown key{did_you_mean(key, [_yaml_name(f) for f in fields])}; "
+            names = [_yaml_name(f) for f in fields] + list(also)
+            known = ", ".join(sorted(names))
+            raise ScenarioError(f"unknown key{did_you_mean(key, names)}; "
                                 f"expected one of: {known}", source=source, where=where)
         kwargs[name] = _convert(value, hints[name], path, all_lines, source)
     missing = [n for n, f in fields.items() if n not in kwargs

@@ -239,7 +239,8 @@ def load_scenario(path: str | os.PathLike) -> Loaded:
     points = []
     for label, tree, point_lines in expand_sweep(data, lines, path):
         _options(tree, point_lines, path, files)
-        scenario = from_dict(Scenario, tree, source=path, lines=point_lines)
+        scenario = from_dict(Scenario, tree, source=path, lines=point_lines,
+                             also=("extends", "options_file", "sweep"))
         points.append(Point(label, scenario, tree))
     return Loaded(path, tuple(dict.fromkeys(files)), lines, tuple(points), dict(data.get("sweep") or {}))
 

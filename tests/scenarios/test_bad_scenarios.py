@@ -32,6 +32,8 @@ CASES = [
     ("a-number", "42\n", ["line 1", "expected a mapping"]),
     ("unknown-key", "motion: walk\nchanegs:\n  preset: limp\n",
      ["chanegs (line 2)", "unknown key", "did you mean 'changes'"]),
+    ("unknown-loader-key", "motion: walk\nswep:\n  model: [default]\n",
+     ["swep (line 2)", "did you mean 'sweep'", "extends", "options_file"]),
     ("unknown-nested-key", "motion: walk\noptions:\n  solver:\n    tolerence: 1e-6\n",
      ["options.solver.tolerence (line 4)", "did you mean 'tolerance'"]),
     ("bad-choice", "motion: walk\noptions:\n  solver: {hessian: exakt}\n",

@@ -69,9 +69,9 @@ def _need_file(loaded: Loaded, key: str, value: str | None) -> None:
         raise _at(loaded, key, f"no such file: {value}")
 
 
-def motion_spec(s: Scenario, file: str | None = None) -> MotionSpec:
+def motion_spec(s: Scenario) -> MotionSpec:
     m = s.motion
-    source = m.builtin or file or m.file
+    source = m.builtin or m.file
     return MotionSpec(source, m.t0, m.t1, m.contacts, fill_missing=m.fill_missing)
 
 
@@ -152,24 +152,18 @@ def to_job(loaded: Loaded, point: Point, model: Model, folder: Path, baseline=No
     (ocp.scenario.baseline.Baseline) the job converts the baseline's motion
     on its body, with its contact phases, instead of the raw motion."""
     s = point.scenario
-    file = None
     retargeting = None
-    if baseline is not None:
+    model_source = model_path(s.model)
+    if baseline is not None:      # the schema keeps a baseline to mode: convert
+        model, model_source = load_model(str(baseline.model)), str(baseline.model)
         spec = MotionSpec(str(baseline.motion), None, None, str(baseline.contacts))
-        body = load_model(str(baseline.model))
-        common = dict(options=s.options, body=s.changes.body(), name=point.title,
-                      model_source=str(baseline.model))
-        job = ConvertJob(body, spec, effector=s.outputs.effector, **common)
-        return (series_job(job, s) if s.series else job), None
-    if s.motion.import_ is not None:
+    elif s.motion.import_ is not None:
         model, path, retargeting = imported_motion(loaded, s, model, folder)
-        file = str(path)
-    spec = motion_spec(s, file)
-    if s.motion.import_ is not None:
         # The imported window is the whole of imported.mot.
-        spec = MotionSpec(file, None, None, s.motion.contacts, fill_missing=s.motion.fill_missing)
-    body = s.changes.body()
-    common = dict(options=s.options, body=body, name=point.title, model_source=model_path(s.model))
+        spec = MotionSpec(str(path), None, None, s.motion.contacts, fill_missing=s.motion.fill_missing)
+    else:
+        spec = motion_spec(s)
+    common = dict(options=s.options, body=s.changes.body(), name=point.title, model_source=model_source)
     if s.mode == "inverse":
         return InverseJob(model, spec, external_loads=s.external_loads, points=s.points, **common), retargeting
     job = ConvertJob(model, spec, effector=s.outputs.effector, **common)

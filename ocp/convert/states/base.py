@@ -103,7 +103,7 @@ class StateDynamics(PointConstraint):
         return self.state.row_scale * (pt.state(f"{self.state.name}_rate") - self.state.derivative(pt))
 
     def row_label(self, tr, i: int) -> str:
-        return self.state.label(tr, i) if hasattr(self.state, "label") else str(i)
+        return self.state.label(tr, i)
 
 
 @dataclass(frozen=True)

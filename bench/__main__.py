@@ -151,6 +151,9 @@ def _headline(results: dict) -> dict:
         out["series_total_s"] = se["total_s"]
         out["series_first_solve_s"] = se["first_solve_s"]
         out["series_later_solve_mean_s"] = se["later_solve_mean_s"]
+        if "compiled" in se:
+            out["series_compiled_total_s"] = se["compiled"]["total_s"]
+            out["series_compile_once_s"] = se["compiled"]["compile_once_s"]
     return out
 
 

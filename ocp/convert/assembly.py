@@ -21,9 +21,9 @@ import os
 import casadi as ca
 import numpy as np
 
+from ..numerics.compiled import compile_function
 from .goals import End
 from .states.quadrature import Quadrature
-
 
 
 def _threads() -> int:
@@ -67,7 +67,8 @@ def point_functions(tr, goals=None, *, hessian: str | None = None, only_hessian:
     else:
         lag = sf * phi + ca.dot(mu, g)
     hess, grad = ca.hessian(lag, y)
-    out = {"H": ca.Function("point_H", [y, pp, sf, mu], [hess, grad]), "n_g": g.numel()}
+    name = "point_H_gauss_newton" if hessian == "gauss-newton" else "point_H"
+    out = {"H": ca.Function(name, [y, pp, sf, mu], [hess, grad]), "n_g": g.numel()}
     if only_hessian:
         return out
     return dict(out, **{
@@ -78,9 +79,32 @@ def point_functions(tr, goals=None, *, hessian: str | None = None, only_hessian:
     })
 
 
+# The blocks worth compiling (``solver.compiled``): at -O0 the Jacobian
+# runs 3.1 × and the exact Hessian 2.4 × faster than on CasADi's virtual
+# machine; the Gauss–Newton Hessian and φ's gradient gain nothing, and g
+# with φ (1.6 ×) must stay differentiable: CasADi builds the Lagrangian's
+# gradient from it (docs/compiled.md).
+COMPILED_BLOCKS = ("point_J", "point_H")
+
+
+def compiled_block(tr, fn: ca.Function) -> ca.Function:
+    """``fn``, compiled (from the on-disk cache) when the solver options ask
+    for it and it is one of :data:`COMPILED_BLOCKS`; the seconds spent
+    compiling go to ``tr.compile_log``."""
+    solver = tr.problem.options.solver
+    if not solver.compiled or fn.name() not in COMPILED_BLOCKS:
+        return fn
+    if fn.name() == "point_H" and solver.hessian == "limited-memory":
+        return fn                      # IPOPT never calls it
+    done = compile_function(fn)
+    tr.compile_log.append({"function": fn.name(), "library": done.path.name, "compile_s": done.compile_s})
+    return done.function
+
+
 def map_points(tr, fn: ca.Function) -> ca.Function:
     """Map a point function over the points, on the worker threads (the
     expensive derivative blocks are independent per point)."""
+    fn = compiled_block(tr, fn)
     if THREADS > 1 and tr.N >= 2 * THREADS:
         return fn.map(tr.N, "thread", THREADS)
     return fn.map(tr.N)
@@ -119,7 +143,10 @@ def assemble(tr) -> dict:
     x = ca.MX.sym("x", tr.layout.n)
     p = ca.MX.sym("p", tr.p_layout.n)
     Y, PP, parts = tr.x_local_vectors(x, p)
-    G, PHI = map_points(tr, pw["F"])(Y, PP)
+    # f from φ's own map: taken from F's, every evaluation of f (and of
+    # grad_f, twice an iteration) would compute all the rows g as well.
+    G = map_points(tr, pw["F"])(Y, PP)[0]
+    PHI = map_points(tr, pw["phi"])(Y, PP)
     sel = _selection(tr, ng)
     g_glob = ca.vertcat(*[c.rows(tr, parts) for c in tr.global_constraints]) if tr.global_constraints \
         else ca.MX(0, 1)

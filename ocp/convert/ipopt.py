@@ -156,6 +156,7 @@ class IpoptSolver:
         stats = {
             "solve_wall_s": wall,
             "build_s": self.build_s,
+            "compiled": list(tr.compile_log),
             "iterations": int(st.get("iter_count", 0)),
             "hessian": self.options.hessian,
             "n_variables": int(tr.layout.n),

@@ -243,6 +243,14 @@ class SolverOptions:
         default: on the 92-muscle default model one point's Hessian block
         (~450k SX instructions) takes about 4 minutes to compile at -O1 for a
         1.9× faster evaluation, which a single conversion never pays back.
+    compiled: compile the expensive per-point blocks (the constraint
+        Jacobian, the exact Hessian, the rows and objective) to C at -O0 and
+        keep them in an on-disk cache under a key of their content
+        (ocp.numerics.compiled; $OCP_CACHE_DIR), so that the compiling —
+        60–70 s on the default model, once per model, motion fit and
+        problem shape — is paid once and later runs, and every repetition
+        of a series, load them.  Needs a C compiler.  Measured in
+        docs/compiled.md.
     time_cap_s: wall-time limit of each solve (BFGS baseline and IPOPT
         alike; a conversion's initial inverse solve and its full solve each
         get it).
@@ -257,6 +265,7 @@ class SolverOptions:
     max_iterations: int = 500
     tolerance: float = 1e-6
     jit: bool = False
+    compiled: bool = False
     time_cap_s: float = 600.0
     print_level: int = 0
     linear_solver: Literal["mumps", "spral"] = "mumps"

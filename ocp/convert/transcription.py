@@ -93,6 +93,7 @@ class BSplineCollocation:
         self.T_capture = cap.duration
         self._contact_phases(problem)
         self.path_fit = None
+        self.compile_log: list[dict] = []    # blocks compiled or loaded (ocp.convert.assembly.compiled_block)
         physics_model = self.model
         if opts.muscle_paths == "polynomial" and any(m.path.kind == "geometry" for m in self.model.muscles):
             t = cap.t0 + np.linspace(0.0, cap.duration, 101)

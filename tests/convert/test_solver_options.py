@@ -1,6 +1,6 @@
 """The solver's options on the analytic muscle pendulum (tests/convert/
-test_known_cases.py): the limited-memory Hessian, JIT-compiled NLP functions
-and warm-started re-solves reach the solution the exact, cold, interpreted
+test_known_cases.py): the limited-memory Hessian, JIT-compiled NLP functions,
+compiled per-point blocks and warm-started re-solves reach the solution the exact, cold, interpreted
 solve reaches — the one the closed form predicts."""
 from __future__ import annotations
 
@@ -58,6 +58,31 @@ def test_jit_compiled_functions_give_the_same_solution(exact):
     assert sol.iterations == exact.iterations
     np.testing.assert_allclose(sol.q, exact.q, atol=1e-8)
     np.testing.assert_allclose(sol.forces, exact.forces, rtol=1e-6, atol=1e-6)
+
+
+@pytest.mark.skipif(shutil.which("gcc") is None and shutil.which("cc") is None, reason="no C compiler")
+def test_compiled_blocks_give_the_same_derivatives_and_solution(exact, tmp_path, monkeypatch):
+    """solver.compiled: the Jacobian and Hessian blocks from the on-disk
+    cache give IPOPT the derivatives the virtual machine gives, so it lands
+    on the same solution; a second build loads them instead of compiling."""
+    monkeypatch.setenv("OCP_CACHE_DIR", str(tmp_path))
+    plain = BSplineCollocation(_hold(SolverOptions()))
+    fast = BSplineCollocation(_hold(SolverOptions(compiled=True)))
+    d0, d1 = plain.nlp["derivatives"], fast.nlp["derivatives"]
+    assert [c["function"] for c in fast.compile_log] == ["point_J", "point_H"]
+    assert all(c["compile_s"] > 0 for c in fast.compile_log)
+    rng = np.random.default_rng(3)
+    x = plain.initial_guess() + 0.01 * rng.standard_normal(plain.layout.n)
+    p = plain.parameters(None, None)
+    lam = rng.standard_normal(plain.nlp["g"].numel())
+    for a, b in [(d0["jac_g"](x, p)[1], d1["jac_g"](x, p)[1]),
+                 (d0["hess_lag"](x, p, 0.7, lam), d1["hess_lag"](x, p, 0.7, lam))]:
+        a, b = np.asarray(a.full()), np.asarray(b.full())
+        np.testing.assert_allclose(b, a, rtol=1e-12, atol=1e-12 * np.max(np.abs(a)))
+    sol, _ = solve_problem(_hold(SolverOptions(compiled=True)))
+    assert sol.converged, sol.status
+    assert all(c["compile_s"] == 0 for c in sol.stats["compiled"])     # from the cache
+    np.testing.assert_allclose(_settled_deg(sol), _settled_deg(exact), atol=1e-3)
 
 
 def test_warm_started_resolve_matches_a_cold_solve_in_fewer_iterations():

@@ -105,6 +105,7 @@ def _plan(loaded: Loaded, point: Point, target: Path, hashes: dict, *, resume: b
     """"run" or "skip" for ``target``, or a one-line refusal."""
     if target.exists() and not target.is_dir():
         raise OcpError("exists and is not a folder; give a folder for the results", source=target)
+    _check_interrupted(loaded, target, hashes, resume=resume, force=force)
     if not target.exists() or not any(target.iterdir()):
         return "run"
     if _finished(target):
@@ -129,12 +130,46 @@ def _plan(loaded: Loaded, point: Point, target: Path, hashes: dict, *, resume: b
                    "wrote is overwritten)", source=target)
 
 
+def _staging(target: Path) -> Path:
+    return target.parent / f".{target.name}.partial"
+
+
+def _check_interrupted(loaded: Loaded, target: Path, hashes: dict, *, resume: bool, force: bool) -> None:
+    """An interrupted series waits in the staging folder: only --resume
+    (with the same inputs) continues it and only --force discards it, so
+    that a re-run of the same command never throws its repetitions away."""
+    staging = _staging(target)
+    series = staging / "series"
+    module = series_module()
+    if module is None or force or not (series / module.CHECKPOINT).is_file():
+        return
+    try:
+        done = int(module._load_checkpoint(series)[0]["done"])
+    except (OcpError, KeyError, TypeError, ValueError):
+        done = None
+    held = "an interrupted series" + (f" ({done} finished repetition{'s' * (done != 1)})" if done else "")
+    if not resume:
+        raise OcpError(f"holds {held} in {staging.name}; pass --resume to continue it, --force to "
+                       "start again, or choose another --out", source=target)
+    changed = _changed(read_manifest(staging) or {}, hashes)
+    if changed:
+        raise ScenarioError(f"--resume refused: {changed} changed since {held} in {staging} began "
+                            "(its SHA-256 differs from manifest.json); use --force to start again or "
+                            "choose another --out", source=loaded.path)
+
+
 def _changed(manifest: dict, hashes: dict) -> str | None:
+    """The first input whose content differs from the run's record, or None.
+    A file found under another path with the same SHA-256 (the project
+    moved or cloned elsewhere) is the same input."""
     old = dict(manifest.get("inputs") or {})
     old["(the resolved scenario)"] = manifest.get("scenario_sha256")
+    digests = set(old.values())
     for name, digest in hashes.items():
-        if old.get(name) != digest:
-            return "the resolved scenario" if name.startswith("(") else name
+        if old.get(name) == digest or (name not in old and digest in digests):
+            continue
+        return "the resolved scenario (its settings, or the paths its files resolve to)" \
+            if name.startswith("(") else name
     return None
 
 
@@ -159,7 +194,7 @@ def _commit(staging: Path, target: Path) -> None:
 def _one(loaded: Loaded, point: Point, model, target: Path, hashes: dict, progress: Progress,
          argv, resume: bool = False, baseline: bl.Baseline | None = None) -> Outcome:
     s = point.scenario
-    staging = target.parent / f".{target.name}.partial"
+    staging = _staging(target)
     # A series interrupted with the same inputs continues from its checkpoint.
     man = read_manifest(staging) if s.series and resume else None
     resume_series = man is not None and not _changed(man, hashes)

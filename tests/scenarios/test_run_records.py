@@ -285,3 +285,33 @@ def test_a_run_draws_the_figures_its_scenario_asks_for(tmp_path, capsys):
     rc, _, err = _run(capsys, "run", path, "--out", tmp_path / "two", "--quiet", "--no-figures")
     assert rc == 0, err
     assert not (tmp_path / "two" / "figures").exists()
+
+
+def test_an_interrupted_series_is_kept_until_resumed_or_forced(tmp_path, capsys, monkeypatch):
+    """Re-running the command of an interrupted series without --resume
+    must not throw its repetitions away: it is refused, --resume continues
+    it, and only --force would start again."""
+    import ocp.study.series as series
+    path = tired_pendulum(tmp_path)
+    out = tmp_path / "out"
+    save = series._save_checkpoint
+
+    def stop_after_two(folder, done, *args):
+        save(folder, done, *args)
+        if done == 2:
+            raise KeyboardInterrupt
+    monkeypatch.setattr(series, "_save_checkpoint", stop_after_two)
+    rc, _, stderr = _run(capsys, "run", path, "--out", out)
+    assert rc == 130 and not out.exists()
+    monkeypatch.undo()
+    partial = tmp_path / ".out.partial"
+    before = _snapshot(partial)
+    rc, _, stderr = _run(capsys, "run", path, "--out", out)
+    assert rc == 2 and stderr.count("\n") == 1, stderr
+    assert "holds an interrupted series (2 finished repetitions) in .out.partial; pass --resume" in stderr
+    assert _snapshot(partial) == before
+    rc, _, stderr = _run(capsys, "run", path, "--out", out, "--resume")
+    assert rc == 0, stderr
+    assert "resumed: repetitions 1–2 kept from the checkpoint" in stderr
+    m = json.loads((out / "metrics.json").read_text())
+    assert [r["index"] for r in m["repetitions"]] == [1, 2, 3]

@@ -71,6 +71,8 @@ def test_fatigue_options_refuse_bad_values_themselves():
         FatigueOptions(threshold=1.0)
     with pytest.raises(ValueError, match="parameter_set 'wrist' is not a giat parameter set"):
         FatigueOptions(parameter_set="wrist")
+    with pytest.raises(ValueError, match="rest_activation is the 3cc-r model's"):
+        FatigueOptions(rest_activation=0.1)
 
 
 @pytest.mark.parametrize("argv,expect", [
@@ -83,6 +85,8 @@ def test_fatigue_options_refuse_bad_values_themselves():
     (["--muscle-scale", "right_leg=-0.5"], "scale must be a positive number, got -0.5"),
     (["--muscle-scale", "nosuch_*=0.5"], "muscle selector 'nosuch_*' matches no muscle"),
     (["--rest", "-1"], "rest_s must be a finite number ≥ 0, got -1.0"),
+    (["--fatigue-model", "3cc-r", "--threshold", "0.4"],
+     "ocp: error: fatigue: threshold is the giat model's; 3cc-r rests at or below rest_activation"),
     (["--report", "1,x"], "--report takes repetition numbers separated by commas"),
     (["-n", "0"], "repetitions: repetitions must be an integer ≥ 1, got 0"),
 ])

@@ -28,6 +28,10 @@ def fatigue_model(name: str, **settings) -> FatigueModel:
     return MODELS[name](**settings)
 
 
+DEFAULT_THRESHOLD = 0.5
+DEFAULT_REST_ACTIVATION = 0.02
+
+
 @dataclass(frozen=True)
 class FatigueOptions:
     """How muscles fatigue (see docs/fatigue.md).
@@ -47,8 +51,8 @@ class FatigueOptions:
     """
     model: Literal["giat", "3cc-r"] = "giat"
     parameter_set: str | None = None
-    threshold: float = 0.5
-    rest_activation: float = 0.02
+    threshold: float = DEFAULT_THRESHOLD
+    rest_activation: float = DEFAULT_REST_ACTIVATION
     rest_s: float = 0.0
     sharpness: float = 200.0
 
@@ -60,6 +64,13 @@ class FatigueOptions:
             raise ValueError(f"rest_s must be a finite number ≥ 0, got {self.rest_s!r}")
         if self.model not in MODELS:
             raise ValueError(f"model must be one of {', '.join(MODELS)}, got {self.model!r}")
+        # A key of the other model would be dropped without a word.
+        if self.model != "giat" and self.threshold != DEFAULT_THRESHOLD:
+            raise ValueError(f"threshold is the giat model's; {self.model} rests at or below "
+                             "rest_activation instead")
+        if self.model != "3cc-r" and self.rest_activation != DEFAULT_REST_ACTIVATION:
+            raise ValueError(f"rest_activation is the 3cc-r model's; {self.model} fatigues above "
+                             "threshold instead")
         if self.parameter_set is not None:
             lookup(PARAMETER_SETS[self.model], self.parameter_set, self.model)
 

@@ -14,6 +14,13 @@ from pathlib import Path
 from ..errors import OcpError
 
 
+#: The files that mark each kind of ocp result folder, for refusals that
+#: name what a folder holds.
+KINDS = {"manifest.json": "an `ocp run` record (manifest.json)",
+         "series.json": "a repetition series (series.json)",
+         "metrics.json": "a conversion result (metrics.json)"}
+
+
 def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)
@@ -65,6 +72,10 @@ def check_output_dir(path: str | os.PathLike, *, overwrite: bool = False,
         # (--overwrite goes on: it is also how a run whose marker an earlier
         # --overwrite dropped is replaced; RunFolder refuses such folders always)
         others = sorted(p.name for p in path.iterdir())
+        kind = next((KINDS[n] for n in others if n in KINDS and n != marker), None)
+        if kind:
+            raise OcpError(f"holds {kind}, not what this command writes ({marker}); choose another "
+                           "--out", source=path)
         if others:
             shown = ", ".join(others[:5]) + (", …" if len(others) > 5 else "")
             raise OcpError(f"holds files but no ocp result ({shown}); they are never replaced: "

@@ -24,6 +24,7 @@ from pathlib import Path
 from ..config import dump_yaml
 from ..errors import OcpError, ScenarioError, SolveError
 from ..io import atomic_write_text
+from ..io.atomic import KINDS
 from ..io.solver_log import SOLVER_LOG
 from ..study import jobs as study_jobs
 from ..study.manifest import MANIFEST, input_hashes, new_manifest, now, read_manifest, sha256_text
@@ -126,6 +127,9 @@ def _plan(loaded: Loaded, point: Point, target: Path, hashes: dict, *, resume: b
                        "replace it, or choose another --out", source=target)
     if _ours(target) and (resume or force):
         return "run"
+    kind = next((KINDS[p.name] for p in sorted(target.iterdir()) if p.name in KINDS and p.name != MANIFEST), None)
+    if kind:
+        raise OcpError(f"holds {kind}, which `ocp run` does not replace; choose another --out", source=target)
     raise OcpError("holds files that are not an ocp run; choose another --out (nothing a user "
                    "wrote is overwritten)", source=target)
 

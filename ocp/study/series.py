@@ -194,6 +194,16 @@ def _load_checkpoint(out: Path):
         raise OcpError(f"cannot read the series checkpoint: {exc}", source=path) from None
 
 
+def _held(out: Path) -> str:
+    """What the series in ``out`` is, for a refusal."""
+    try:
+        doc = json.loads((out / SERIES).read_text())
+        return (f"a finished series of {doc['total']} repetitions" if doc.get("complete") else
+                f"an unfinished series ({doc['done']} of {doc['total']} repetitions)")
+    except (OSError, ValueError, KeyError, TypeError):
+        return f"a series ({SERIES})"
+
+
 def _write_series(out: Path, doc: dict, entries: list, done: int, final: dict) -> None:
     atomic_write_text(out / SERIES, json.dumps(dict(doc, done=done, complete=done == doc["total"],
                                                     repetitions=entries, final=final), indent=1))
@@ -248,6 +258,9 @@ def run_series(job: SeriesJob, out, *, resume: bool = False, overwrite: bool = F
         raise OcpError("--resume and --overwrite exclude each other", source=out)
     if resume and out.is_dir() and [p.name for p in out.iterdir()] == [SOLVER_LOG]:
         (out / SOLVER_LOG).unlink()       # interrupted in its first repetition: it starts again
+    if not (resume or overwrite) and (out / SERIES).is_file():
+        raise OcpError(f"holds {_held(out)}; pass --resume to continue or extend it, --overwrite to "
+                       "start again, or choose another --out", source=out)
     check_output_dir(out, overwrite=overwrite, resume=resume, marker=SERIES)
     wall0 = time.perf_counter()
     changed, cap, problem = convert_problem(job.convert)   # body and motion checks, before any solve

@@ -137,6 +137,18 @@ def test_a_folder_of_the_users_is_never_written_into(tmp_path, capsys):
     assert sorted(p.name for p in mine.iterdir()) == ["notes.txt"]
 
 
+def test_a_folder_of_another_kind_of_ocp_result_is_named(tmp_path, capsys):
+    path = tmp_path / "s.yaml"
+    path.write_text("motion: front-kick\n")
+    kicks = tmp_path / "kicks"
+    kicks.mkdir()
+    (kicks / "series.json").write_text("{}")
+    rc, _, stderr = _run(capsys, "run", path, "--out", kicks)
+    assert rc == 2 and stderr.count("\n") == 1
+    assert "holds a repetition series (series.json), which `ocp run` does not replace" in stderr, stderr
+    assert sorted(p.name for p in kicks.iterdir()) == ["series.json"]
+
+
 def test_a_missing_scenario_file(tmp_path, capsys):
     rc, _, stderr = _run(capsys, "validate", tmp_path / "nope.yaml")
     assert rc == 2 and stderr.count("\n") == 1 and "nope.yaml" in stderr and "not found" in stderr

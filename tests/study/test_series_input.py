@@ -2,6 +2,8 @@
 (exit 2 from the CLI), and no solver is built, no folder made."""
 from __future__ import annotations
 
+import json
+
 import pytest
 
 from ocp.body import BodyChanges, MuscleScale, SpringSpec
@@ -103,11 +105,27 @@ def test_cli_bad_input_is_one_line_and_exit_2(tmp_path, capsys, argv, expect):
 def test_cli_refuses_an_existing_series_without_resume_or_overwrite(tmp_path, capsys):
     out = tmp_path / "series"
     out.mkdir()
-    (out / "series.json").write_text("{}")
+    (out / "series.json").write_text('{"done": 1, "total": 2, "complete": false}')
     rc = main(["series", "default", "front-kick", "-n", "2", "-o", str(out)])
     err = capsys.readouterr().err
-    assert rc == 2 and "already holds a run (series.json)" in err and err.count("\n") == 1
-    assert (out / "series.json").read_text() == "{}"
+    assert rc == 2 and err.count("\n") == 1, err
+    assert "holds an unfinished series (1 of 2 repetitions); pass --resume to continue or extend it, " \
+        "--overwrite to start again" in err
+    (out / "series.json").write_text('{"done": 2, "total": 2, "complete": true}')
+    rc = main(["series", "default", "front-kick", "-n", "2", "-o", str(out)])
+    assert rc == 2 and "holds a finished series of 2 repetitions; pass --resume" in capsys.readouterr().err
+    assert json.loads((out / "series.json").read_text())["complete"] is True
+
+
+def test_a_folder_of_another_kind_of_result_is_named(tmp_path, capsys):
+    out = tmp_path / "run"
+    out.mkdir()
+    for name in ("manifest.json", "metrics.json", "scenario.yaml"):
+        (out / name).write_text("{}")
+    rc = main(["series", "default", "front-kick", "-n", "2", "-o", str(out), "--resume"])
+    err = capsys.readouterr().err
+    assert rc == 2 and err.count("\n") == 1
+    assert "holds an `ocp run` record (manifest.json), not what this command writes (series.json)" in err
 
 
 def test_cli_refuses_leftovers_of_an_unfinished_series(tmp_path, capsys):

@@ -220,12 +220,12 @@ def time_to(history, target: float, column: int = 1, drift=None) -> float | None
 def _options(method: str, cap_s: float):
     """The method's options: the paper objective (J, and the regularisers at
     their tracking sizes beside it); footprints as the method holds them."""
-    from ocp.convert.options import ContactOptions, ConversionOptions, SolverOptions
+    from ocp.convert.options import MAX_ITERATIONS, ContactOptions, ConversionOptions, SolverOptions
     solver_name, objective, footprints = METHODS[method][:3]
     if solver_name == "bfgs":
         # The time cap (or the target, see _solve_bfgs), not an iteration
         # count, is what stops the baseline.
-        solver = SolverOptions(method="bfgs", time_cap_s=cap_s, max_iterations=10 ** 6)
+        solver = SolverOptions(method="bfgs", time_cap_s=cap_s, max_iterations=MAX_ITERATIONS)
     else:
         solver = SolverOptions(hessian=solver_name, time_cap_s=cap_s)
     return ConversionOptions(objective=objective, contact=ContactOptions(footprints=footprints), solver=solver)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from bench import fit_exponent, table
-from bench.bench_solvers import KINEMATIC_TOL, _compare, time_to
+from bench.bench_solvers import KINEMATIC_TOL, METHODS, _compare, _options, time_to
 
 
 def _run(history, J_final, solve_s, drift_at=None):
@@ -110,3 +110,11 @@ def test_activation_rms_against_a_peer():
     assert r["muscles_compared"] == 2 and r["times_compared"] == 2
     assert r["per_muscle_max"] == pytest.approx(0.1) and r["worst_muscle"] == "m1"
     assert r["rms"] == pytest.approx(np.sqrt(0.02 / 4))
+
+
+@pytest.mark.parametrize("method", sorted(METHODS))
+def test_every_compared_method_has_valid_options(method):
+    """The options each method runs with pass the option ranges (a BFGS
+    capped at 10⁶ iterations once broke the whole comparison)."""
+    options = _options(method, 60.0)
+    assert options.objective == METHODS[method][1] and options.solver.time_cap_s == 60.0

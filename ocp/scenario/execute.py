@@ -30,6 +30,7 @@ from ..study import jobs as study_jobs
 from ..study.manifest import MANIFEST, input_hashes, new_manifest, now, read_manifest, sha256_text
 from ..convert.solution import Solution
 from ..motion.bvh import write_bvh
+from ..numerics.compiled import cache_dir
 from ..motion.to_source import apply_to_source
 from ..render.pipeline import Settings, render_run, render_series
 from ..render.run import load_run
@@ -230,6 +231,9 @@ def _one(loaded: Loaded, point: Point, model, target: Path, hashes: dict, progre
     what = "checking the captured motion (inverse)" if s.mode == "inverse" else \
         f"converting {'the baseline of ' if baseline else ''}{s.motion.label} " \
         f"({s.options.solver.method}, {s.options.objective} objective)"
+    if s.options.solver.compiled:
+        progress(f"[{point.title}] solver.compiled: derivative blocks not yet in {cache_dir()} are "
+                 "compiled first (about a minute on the default model, once)")
     progress(f"[{point.title}] {what}")
     t1 = time.perf_counter()
     status = "finished"

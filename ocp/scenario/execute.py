@@ -163,15 +163,37 @@ def _check_interrupted(loaded: Loaded, target: Path, hashes: dict, *, resume: bo
                             "choose another --out", source=loaded.path)
 
 
+SCENARIO_KEY = "(the resolved scenario)"
+AS_WRITTEN_KEY = "(the resolved scenario, paths as written)"
+
+
+def scenario_digests(point: Point, inputs: dict) -> dict:
+    """The resolved scenario's SHA-256 with each input file's path replaced
+    by that file's own SHA-256, so that a project moved or cloned elsewhere
+    still resumes its runs; and (for records written before) its SHA-256 as
+    dumped, paths and all."""
+    text = dump_yaml(point.scenario)
+    # Where the dump wraps its lines depends on the paths' lengths: whitespace
+    # runs are one space for the comparison.
+    portable = " ".join(text.split())
+    for path in sorted(inputs, key=len, reverse=True):
+        portable = portable.replace(path, f"sha256:{inputs[path]}")
+    return {SCENARIO_KEY: sha256_text(portable), AS_WRITTEN_KEY: sha256_text(text)}
+
+
 def _changed(manifest: dict, hashes: dict) -> str | None:
     """The first input whose content differs from the run's record, or None.
     A file found under another path with the same SHA-256 (the project
     moved or cloned elsewhere) is the same input."""
     old = dict(manifest.get("inputs") or {})
-    old["(the resolved scenario)"] = manifest.get("scenario_sha256")
+    old[SCENARIO_KEY] = manifest.get("scenario_sha256")
     digests = set(old.values())
     for name, digest in hashes.items():
+        if name == AS_WRITTEN_KEY:
+            continue
         if old.get(name) == digest or (name not in old and digest in digests):
+            continue
+        if name == SCENARIO_KEY and old[SCENARIO_KEY] == hashes.get(AS_WRITTEN_KEY):
             continue
         return "the resolved scenario (its settings, or the paths its files resolve to)" \
             if name.startswith("(") else name
@@ -208,7 +230,7 @@ def _one(loaded: Loaded, point: Point, model, target: Path, hashes: dict, progre
     staging.mkdir(parents=True, exist_ok=True)
     text = dump_yaml(s)
     atomic_write_text(staging / "scenario.yaml", text)
-    manifest = new_manifest(scenario=str(loaded.path), scenario_sha256=hashes["(the resolved scenario)"],
+    manifest = new_manifest(scenario=str(loaded.path), scenario_sha256=hashes[SCENARIO_KEY],
                             inputs={k: v for k, v in hashes.items() if not k.startswith("(")},
                             command=argv)
     atomic_write_text(staging / MANIFEST, json.dumps(manifest, indent=1))
@@ -346,7 +368,7 @@ def run_scenario(loaded: Loaded, out: Path | None = None, *, resume: bool = Fals
             to_job_refusal(loaded, point)
         target = out / point.label if sweep else out
         hashes = input_hashes(inputs_of(loaded, point))
-        hashes["(the resolved scenario)"] = sha256_text(dump_yaml(point.scenario))
+        hashes.update(scenario_digests(point, hashes))
         plans.append((point, model, target, hashes, _plan(loaded, point, target, hashes,
                                                           resume=resume, force=force)))
     if sweep:

@@ -9,6 +9,7 @@ from __future__ import annotations
 import hashlib
 import json
 import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -155,9 +156,13 @@ def test_resume_with_changed_inputs_is_refused(swept, tmp_path, capsys):
     # the same file with another description: the scenario file's SHA-256 changes
     scen = copy / "hold.yaml"
     before = _snapshot(copy / "results")
-    rc, _, _ = _run(capsys, "run", scen, "--out", copy / "results", "--resume", "--quiet")
-    assert rc == 2          # the copy's inputs have other paths: refused too
+    # The same files under other paths (the project moved or cloned): the runs are kept.
+    rc, stdout, stderr = _run(capsys, "run", scen, "--out", copy / "results", "--resume", "--quiet")
+    assert rc == 0, stderr
+    assert [json.loads(line)["status"] for line in stdout.splitlines()] == ["skipped", "skipped"]
     scen.write_text(scen.read_text().replace("description: the", "description: now the"))
+    rc, _, stderr = _run(capsys, "run", scen, "--out", copy / "results", "--resume")
+    assert rc == 2 and "--resume refused" in stderr, stderr     # the copy's own scenario changed
     rc, _, stderr = _run(capsys, "run", path, "--out", copy / "results", "--resume")
     assert rc == 0          # the original file is unchanged: its runs are kept
     (path.parent / "hold.mot").touch()
@@ -169,7 +174,10 @@ def test_resume_with_changed_inputs_is_refused(swept, tmp_path, capsys):
         assert "--resume refused" in stderr and "hold.mot changed" in stderr, stderr
     finally:
         (path.parent / "hold.mot").write_text(text)
-    assert _snapshot(copy / "results") == before
+    # the runs are untouched; sweep.json names the scenario file last run
+    after = _snapshot(copy / "results")
+    assert after.pop(Path("sweep.json"))[0] == before.pop(Path("sweep.json"))[0]
+    assert after == before
 
 
 def test_force_replaces_ocps_own_run_and_ctrl_c_leaves_no_result(tmp_path, capsys, monkeypatch):

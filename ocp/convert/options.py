@@ -244,7 +244,7 @@ class SolverOptions:
         (~450k SX instructions) takes about 4 minutes to compile at -O1 for a
         1.9× faster evaluation, which a single conversion never pays back.
     compiled: compile the expensive per-point blocks (the constraint
-        Jacobian, the exact Hessian, the rows and objective) to C at -O0 and
+        Jacobian and the exact Hessian) to C at -O0 and
         keep them in an on-disk cache under a key of their content
         (ocp.numerics.compiled; $OCP_CACHE_DIR), so that the compiling —
         60–70 s on the default model, once per model, motion fit and

@@ -125,28 +125,21 @@ def test_an_unwritable_output_folder(tmp_path, capsys):
     assert blocker.read_text() == "a user's file\n"
 
 
-def test_a_folder_of_the_users_is_never_written_into(tmp_path, capsys):
+@pytest.mark.parametrize("held,expect", [
+    ("notes.txt", "not an ocp run"),
+    ("series.json", "holds a repetition series (series.json), which `ocp run` does not replace")])
+def test_a_folder_that_is_not_an_ocp_run_is_never_written_into(tmp_path, capsys, held, expect):
+    """A user's folder, or another kind of ocp result (named in the refusal)."""
     path = tmp_path / "s.yaml"
     path.write_text("motion: front-kick\n")
-    mine = tmp_path / "mine"
-    mine.mkdir()
-    (mine / "notes.txt").write_text("keep\n")
+    folder = tmp_path / "mine"
+    folder.mkdir()
+    (folder / held).write_text("keep\n")
     for extra in ([], ["--force"], ["--resume"]):
-        rc, _, stderr = _run(capsys, "run", path, "--out", mine, *extra)
-        assert rc == 2 and stderr.count("\n") == 1 and "not an ocp run" in stderr, stderr
-    assert sorted(p.name for p in mine.iterdir()) == ["notes.txt"]
-
-
-def test_a_folder_of_another_kind_of_ocp_result_is_named(tmp_path, capsys):
-    path = tmp_path / "s.yaml"
-    path.write_text("motion: front-kick\n")
-    kicks = tmp_path / "kicks"
-    kicks.mkdir()
-    (kicks / "series.json").write_text("{}")
-    rc, _, stderr = _run(capsys, "run", path, "--out", kicks)
-    assert rc == 2 and stderr.count("\n") == 1
-    assert "holds a repetition series (series.json), which `ocp run` does not replace" in stderr, stderr
-    assert sorted(p.name for p in kicks.iterdir()) == ["series.json"]
+        rc, _, stderr = _run(capsys, "run", path, "--out", folder, *extra)
+        assert rc == 2 and stderr.count("\n") == 1 and expect in stderr, stderr
+    assert sorted(p.name for p in folder.iterdir()) == [held]
+    assert (folder / held).read_text() == "keep\n"
 
 
 def test_a_missing_scenario_file(tmp_path, capsys):

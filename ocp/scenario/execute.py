@@ -148,10 +148,7 @@ def _check_interrupted(loaded: Loaded, target: Path, hashes: dict, *, resume: bo
     module = series_module()
     if module is None or force or not (series / module.CHECKPOINT).is_file():
         return
-    try:
-        done = int(module._load_checkpoint(series)[0]["done"])
-    except (OcpError, KeyError, TypeError, ValueError):
-        done = None
+    done = module.checkpointed(series)
     held = "an interrupted series" + (f" ({done} finished repetition{'s' * (done != 1)})" if done else "")
     if not resume:
         raise OcpError(f"holds {held} in {staging.name}; pass --resume to continue it, --force to "

@@ -194,6 +194,16 @@ def _load_checkpoint(out: Path):
         raise OcpError(f"cannot read the series checkpoint: {exc}", source=path) from None
 
 
+def checkpointed(out: Path) -> int | None:
+    """How many repetitions the checkpoint in ``out`` holds; None without a
+    readable one."""
+    try:
+        found = _load_checkpoint(Path(out))
+        return None if found is None else int(found[0]["done"])
+    except (OcpError, KeyError, TypeError, ValueError):
+        return None
+
+
 def _held(out: Path) -> str:
     """What the series in ``out`` is, for a refusal."""
     try:

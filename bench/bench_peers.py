@@ -75,13 +75,17 @@ def _peer(tool: str, out: Path) -> dict:
 
 
 def _ocp(points: int, activation_dynamics: bool, out: Path) -> dict:
-    opts = out.parent / f"{out.name}.yaml"
-    opts.write_text("muscles:\n  activation_dynamics: first-order\n" if activation_dynamics else "{}\n")
+    options: list[str] = []
+    if activation_dynamics:
+        # ocp inverse's own defaults otherwise: an empty options file is refused.
+        opts = out.parent / f"{out.name}.yaml"
+        opts.write_text("muscles:\n  activation_dynamics: first-order\n")
+        options = ["--options", str(opts)]
     wall, _ = _run([sys.executable, "-m", "ocp", "inverse", str(EXAMPLE / "subject_walk_scaled.osim"),
                     str(EXAMPLE / "coordinates.sto"), "--external-loads", str(EXAMPLE / "grf_walk.xml"),
                     "--function-based-paths", str(EXAMPLE / "subject_walk_scaled_FunctionBasedPathSet.xml"),
                     "--t0", str(T0), "--t1", str(T1), "--points", str(points), "--fill-missing",
-                    "--options", str(opts), "-o", str(out)])
+                    *options, "-o", str(out)])
     from ocp.convert.solution import Solution
     sol = Solution.load(out / "solution")
     metrics = json.loads((out / "metrics.json").read_text())

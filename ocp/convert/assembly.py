@@ -75,7 +75,6 @@ def point_functions(tr, goals=None, *, hessian: str | None = None, only_hessian:
         "F": ca.Function("point_F", [y, pp], [g, phi]),
         "J": ca.Function("point_J", [y, pp], [ca.jacobian(g, y)]),
         "grad": ca.Function("point_grad", [y, pp], [ca.gradient(phi, y)]),
-        "phi": ca.Function("point_phi", [y, pp], [phi]),
     })
 
 
@@ -136,26 +135,38 @@ def _selection(tr, n_g: int) -> list[int]:
     return out
 
 
+def evaluation(tr) -> dict:
+    """x, p, their local vectors, f and the report function, without any
+    derivative: all a solution's report needs, and what :func:`assemble`
+    builds the NLP on.  A problem solved without an NLP solver (inverse mode
+    by the per-point least squares) never pays for the Hessian blocks."""
+    x = ca.MX.sym("x", tr.layout.n)
+    p = ca.MX.sym("p", tr.p_layout.n)
+    Y, PP, parts = tr.x_local_vectors(x, p)
+    y, pp = tr.space.symbols()
+    phi = ca.Function("point_phi", [y, pp], [objective_density(tr.space.point(y, pp), tr.goals)])
+    # f from φ's own map: taken from the rows' function, every evaluation of
+    # f (and of grad_f, twice an iteration) would compute all the rows g too.
+    f = ca.sum2(map_points(tr, phi)(Y, PP))
+    f_end = terminal_expr(tr, parts)
+    if f_end is not None:
+        f = f + f_end
+    return {"x": x, "p": p, "Y": Y, "PP": PP, "parts": parts, "f": f, "f_end": f_end,
+            "report": report_function(tr, x, p, Y, PP, parts)}
+
+
 def assemble(tr) -> dict:
     N, ny = tr.N, tr.ny
     pw = point_functions(tr)
     ng = pw["n_g"]
-    x = ca.MX.sym("x", tr.layout.n)
-    p = ca.MX.sym("p", tr.p_layout.n)
-    Y, PP, parts = tr.x_local_vectors(x, p)
-    # f from φ's own map: taken from F's, every evaluation of f (and of
-    # grad_f, twice an iteration) would compute all the rows g as well.
+    ev = tr.evaluation
+    x, p, Y, PP, parts, f, f_end = (ev[k] for k in ("x", "p", "Y", "PP", "parts", "f", "f_end"))
     G = map_points(tr, pw["F"])(Y, PP)[0]
-    PHI = map_points(tr, pw["phi"])(Y, PP)
     sel = _selection(tr, ng)
     g_glob = ca.vertcat(*[c.rows(tr, parts) for c in tr.global_constraints]) if tr.global_constraints \
         else ca.MX(0, 1)
     g = ca.vertcat(ca.vec(G)[sel], g_glob)
     lbg, ubg = tr.row_bounds()
-    f = ca.sum2(PHI)
-    f_end = terminal_expr(tr, parts)
-    if f_end is not None:
-        f = f + f_end
     # ---- exact derivatives by the chain rule through y(x)
     vecY = ca.vec(Y)
     S = ca.jacobian(vecY, x)                      # sparse, depends on T only
@@ -176,7 +187,7 @@ def assemble(tr) -> dict:
         "hess_lag": _hessian_of_lagrangian(tr, pw["H"], x, p, parts, Y, PP, S, sel, ng, f_end, g_glob),
     }
     return {"x": x, "p": p, "f": f, "g": g, "lbg": lbg, "ubg": ubg, "derivatives": funcs,
-            "report": report_function(tr, x, p, Y, PP, parts)}
+            "report": ev["report"]}
 
 
 def _hessian_of_lagrangian(tr, point_H, x, p, parts, Y, PP, S, sel, ng, f_end, g_glob) -> ca.Function:

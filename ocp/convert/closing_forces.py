@@ -109,6 +109,7 @@ class ClosingForces:
         hi_u = [act.max_control for act in tr.model.actuators]
         self.lower = np.concatenate([np.zeros(c.nm), lo_u, np.zeros(4 * c.nc)])
         self.upper = np.concatenate([np.ones(c.nm), hi_u, np.full(4 * c.nc, np.inf)])
+        self.last_stats = None                 # of the last solve (ActiveSetStats)
         first = c.nm + c.na
         self.columns = np.zeros((tr.N, self.nz), bool)
         self.columns[:, :first] = True
@@ -150,7 +151,9 @@ class ClosingForces:
         """Z* (nz × N) of the motion (Q, Q̇, Q̈) with point parameters PP;
         ``warm`` reuses (and updates) its active set, else BVLS at every point."""
         solver = warm or self.active_set()
-        return solver.solve(*self.stacked(Q, Qd, Qdd, PP, Tf), warm=warm is not None).T
+        Z = solver.solve(*self.stacked(Q, Qd, Qdd, PP, Tf), warm=warm is not None).T
+        self.last_stats = solver.stats          # how the points' active sets were found
+        return Z
 
     def contact_forces(self, Z) -> np.ndarray:
         """λ (3nc × N), in body weights, of the edge weights in Z."""

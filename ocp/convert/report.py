@@ -11,7 +11,7 @@ def build_solution(tr, x: np.ndarray, p: np.ndarray, **meta) -> Solution:
     holds J in SI units (``J``: ∫ ‖τ_ext‖² dt), J scaled as the NLP has it,
     the NLP's objective (``total``), and each goal's unweighted value by
     its name."""
-    v = {k: np.asarray(val) for k, val in tr.nlp["report"](x=x, p=p).items()}
+    v = {k: np.asarray(val) for k, val in tr.evaluation["report"](x=x, p=p).items()}
     parts = tr.layout.split(x)
     N, nc = tr.N, tr.layout_counts.nc
     T = float(v["T"].squeeze())

@@ -37,7 +37,7 @@ from ..physics.balance import ground_wrench_function
 from ..physics.hill import HillSettings
 from ..physics.path_fit.cache import fit_for_motion
 from ..physics.skeleton import Skeleton
-from .assembly import assemble
+from .assembly import assemble, evaluation
 from .constraints import constraints_of
 from .goals import goals_of
 from .layout import Block, Layout
@@ -299,6 +299,11 @@ class BSplineCollocation:
 
     # ------------------------------------------------------------------ the NLP
     @cached_property
+    def evaluation(self) -> dict:
+        """x, p, f and the report function, without derivatives (:func:`.assembly.evaluation`)."""
+        return evaluation(self)
+
+    @cached_property
     def nlp(self) -> dict:
         """x, p, f, g, lbg, ubg and the exact-derivative functions (:mod:`.assembly`)."""
         return assemble(self)
@@ -312,7 +317,8 @@ class BSplineCollocation:
     @cached_property
     def objective_function(self) -> ca.Function:
         """The NLP's objective f(x, p): what every method minimises."""
-        return ca.Function("objective", [self.nlp["x"], self.nlp["p"]], [self.nlp["f"]])
+        ev = self.evaluation
+        return ca.Function("objective", [ev["x"], ev["p"]], [ev["f"]])
 
     @cached_property
     def rows(self) -> list[tuple[str, int, int]]:

@@ -17,6 +17,7 @@ import numpy as np
 from ..body.apply import ChangedBody
 from ..body.apply import apply as apply_changes
 from ..convert.ipopt import IpoptSolver
+from ..convert.held import pointwise_applies, solve_held
 from ..convert.problem import ConversionProblem
 from ..convert.solve import SUCCESS, capture_from_samples, held_capture, solve_problem
 from ..convert.transcription import BSplineCollocation
@@ -161,9 +162,14 @@ def _inverse(job: InverseJob, out: Path, events: SolverEvents) -> RunRecord:
         ev = loads_file.evaluate(spline.t0 + tr.s * spline.duration)
         ext = np.vstack([np.vstack([ev[ld.name].force.T, ev[ld.name].point.T, ev[ld.name].torque.T])
                          for ld in loads])
-    solver = IpoptSolver(tr, events=events)
-    sol = solver.solve(fix_motion=True, ext=ext, mode="inverse", title="inverse: the captured motion held").solution
-    sol.stats["build_s"] = solver.build_s
+    if pointwise_applies(tr):
+        sol = solve_held(tr, ext=ext, events=events)
+    else:
+        # States (activation dynamics) link the points: one NLP.
+        solver = IpoptSolver(tr, events=events)
+        sol = solver.solve(fix_motion=True, ext=ext, mode="inverse",
+                           title="inverse: the captured motion held").solution
+        sol.stats["build_s"] = solver.build_s
     extra = {"wall_total_s": time.perf_counter() - wall0, "model_source": job.model_source,
              "external_loads": str(loads_file.source) if loads_file else None,
              "body_changes": changed.record}

@@ -176,6 +176,8 @@ def test_inverse_of_a_built_in_motion_uses_its_contact_phases(tmp_path, capsys):
     assert rc == 0, stderr
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["converged"] and metrics["mode"] == "inverse" and metrics["n_collocation"] == 56
+    # No state links the points: each point's least squares, no NLP solver.
+    assert metrics["solver"] == "least-squares" and metrics["iterations"] == 0
     reserve = metrics["reserve_rms"]
     weight = 75.0 * 9.80665
     assert reserve["pelvis_ty"] < 0.01 * weight

@@ -83,6 +83,7 @@ def test_inverse_mode_with_activation_dynamics_on_the_moco_example(tmp_path):
                  "--points", "58", "--fill-missing", "--options", str(opts), "--out", str(out)]) == 0
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["converged"] and metrics["n_collocation"] == 58
+    assert metrics["solver"] == "ipopt"           # the states link the points: one NLP
     lower = {c: v for c, v in metrics["reserve_rms"].items() if c.startswith(("hip_", "knee_", "ankle_"))}
     assert max(lower.values()) < 1.0, lower
     from ocp.convert.solution import Solution

@@ -70,3 +70,23 @@ def test_kkt_multipliers_make_the_forces_stationary():
         assert np.abs(r[sl]).max() < 1e-6 * scale, block
     # The motion starts free: no bound multipliers on it.
     assert not lam_x[tr.layout.slice("C")].any()
+
+
+def test_inverse_mode_point_by_point_never_builds_the_nlp():
+    """``solve_held`` (ocp inverse without states): the closing forces as a
+    solution — the held optimum, reported as every solution is — without the
+    NLP's derivative blocks or its solver."""
+    from ocp.convert.held import solve_held
+    tr = small_problem("fixed", "tracking")
+    sol = solve_held(tr)
+    assert "nlp" not in tr.__dict__                       # no Jacobian or Hessian blocks built
+    assert sol.mode == "inverse" and sol.solver == "least-squares" and sol.converged
+    x = ClosingForces(tr).capture_point()
+    assert sol.objective["total"] == pytest.approx(float(tr.objective_function(x, tr.parameters())), rel=1e-12)
+    np.testing.assert_allclose(sol.q, sol.q_capture, atol=1e-12)          # the motion held
+    counts = sol.stats["points_by_active_set"]
+    assert sum(counts.values()) == tr.N
+    ipopt = IpoptSolver(tr).solve(fix_motion=True).solution
+    # The same optimum (the least squares' ridge of 1e-10 on the friction
+    # edges is the only difference in the problems).
+    assert sol.objective["total"] == pytest.approx(ipopt.objective["total"], rel=1e-7)

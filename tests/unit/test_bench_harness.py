@@ -118,3 +118,28 @@ def test_every_compared_method_has_valid_options(method):
     capped at 10⁶ iterations once broke the whole comparison)."""
     options = _options(method, 60.0)
     assert options.objective == METHODS[method][1] and options.solver.time_cap_s == 60.0
+
+
+@pytest.mark.parametrize("activation_dynamics", [True, False])
+def test_the_peer_bench_gives_ocp_inverse_options_it_accepts(tmp_path, monkeypatch, activation_dynamics):
+    """The command line the peer bench runs ``ocp inverse`` with: every
+    ``--options`` file it names loads (an empty one, written for Static
+    Optimization, once stopped the whole section)."""
+    from bench import bench_peers
+    from ocp.convert.options import load_options
+
+    seen = []
+
+    def record(cmd, *args, **kwargs):
+        seen.append(cmd)
+        raise RuntimeError("recorded")
+
+    monkeypatch.setattr(bench_peers, "_run", record)
+    with pytest.raises(RuntimeError, match="recorded"):
+        bench_peers._ocp(58, activation_dynamics, tmp_path / "out")
+    cmd = seen[0]
+    assert cmd[1:4] == ["-m", "ocp", "inverse"]
+    files = [cmd[i + 1] for i, a in enumerate(cmd) if a == "--options"]
+    assert len(files) == int(activation_dynamics)
+    for f in files:
+        assert load_options(f).muscles.activation_dynamics == "first-order"

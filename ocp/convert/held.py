@@ -1,0 +1,67 @@
+"""Inverse mode point by point: the captured motion held, no NLP solver.
+
+With the motion held and no state linking the points (no activation
+dynamics, no fatigue inside the motion), the held problem falls apart into
+one bounded least squares per point in that point's forces, the problem of
+:mod:`.closing_forces`; its rows are the goals' own, so its minimum is the
+held NLP's minimum (up to the ridge of :data:`.closing_forces.RIDGE` on the
+variables no goal regularises), found to the KKT conditions of each point's
+convex problem rather than to IPOPT's tolerance on the whole — which matters
+for the activations: the effort goal's share of the objective is far below
+IPOPT's tolerance, so IPOPT leaves them where its iterations stopped.  It is the class of OpenSim's Static
+Optimization — one small problem per frame — and needs neither the NLP's
+derivative blocks nor its solver, which is where an IPOPT solve of the
+held problem spent most of its time on densely sampled captures
+(docs/comparisons.md).
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..io.solver_log import SolverEvents
+from .closing_forces import ClosingForces
+from .report import build_solution
+from .solution import Solution
+
+METHOD = "least-squares"
+
+
+def pointwise_applies(tr) -> bool:
+    """Does the held problem split into independent points?"""
+    return not tr.states
+
+
+def solve_held(tr, *, ext=None, scale=None, events: SolverEvents | None = None,
+               title: str = "inverse: the captured motion held, point by point") -> Solution:
+    """The held problem's solution (``mode`` "inverse"), each point's forces
+    by its bounded least squares; ``ext`` the measured loads at the points,
+    ``scale`` the muscles' maximum-force scales (default: the model's)."""
+    if not pointwise_applies(tr):
+        raise ValueError("the held problem has states linking its points "
+                         f"({', '.join(s.name for s in tr.states)}): it needs the NLP solver")
+    if events is not None:
+        events.solve_started(title)
+    t0 = time.perf_counter()
+    forces = ClosingForces(tr)
+    build_s = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    x = forces.capture_point(scale, ext)
+    solve_s = time.perf_counter() - t0
+    p = tr.parameters(scale, ext)
+    counts = forces.last_stats
+    stats = {"solve_wall_s": solve_s, "build_s": build_s, "iterations": 0, "method": METHOD,
+             "n_variables": int(tr.layout.n),
+             # how each point's active set was found: guessed right, after
+             # active-set steps, or by SciPy's BVLS from scratch
+             "points_by_active_set": {"first_guess": counts.warm, "refined": counts.refined,
+                                      "bvls": counts.fallback}}
+    status = "Solve_Succeeded" if np.all(np.isfinite(x)) else "Invalid_Number_Detected"
+    if events is not None:
+        events.line(f"{tr.N} points, each a bounded least squares in its forces: {counts.warm} solved "
+                    f"by the first active set, {counts.refined} after active-set steps, "
+                    f"{counts.fallback} by BVLS; {solve_s:.3f} s")
+        events.solve_finished(status, 0)
+    return build_solution(tr, x, p, solver=METHOD, status=status, converged=status == "Solve_Succeeded",
+                          iterations=0, stats=stats, mode="inverse")

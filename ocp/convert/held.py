@@ -1,4 +1,4 @@
-"""Inverse mode point by point: the captured motion held, no NLP solver.
+"""Forces point by point: inverse mode without an NLP solver, and the forces of a solved motion.
 
 With the motion held and no state linking the points (no activation
 dynamics, no fatigue inside the motion), the held problem falls apart into
@@ -13,6 +13,14 @@ Optimization — one small problem per frame — and needs neither the NLP's
 derivative blocks nor its solver, which is where an IPOPT solve of the
 held problem spent most of its time on densely sampled captures
 (docs/comparisons.md).
+
+The same holds for a conversion's forces once its motion is solved: for
+that motion the forces are each point's least squares.  IPOPT stops (at its
+tolerance, or on the watch's plateau) long before it resolves the effort
+goal, whose share of the objective is tiny, so its activations can be far
+from the motion's minimum-effort ones (on the front kick with the right leg
+at 30 %: a mean of 0.33 against 0.16, up to 1.0 apart) — and a fatigue
+series fatigues the body by them.  :func:`polish_forces` replaces them.
 """
 from __future__ import annotations
 
@@ -26,6 +34,29 @@ from .report import build_solution
 from .solution import Solution
 
 METHOD = "least-squares"
+
+
+def polish_forces(forces: ClosingForces, x: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, dict]:
+    """``x`` with its forces (activations, controls, τ_ext, ground
+    reactions) replaced by each point's least squares at x's motion; the
+    motion, the duration and any free footprints stay as they are.  τ_ext
+    then closes the dynamics exactly.  Returns (x, what changed)."""
+    tr = forces.tr
+    L = tr.layout
+    parts = L.split(x)
+    Tf = float(np.asarray(parts["T"]).squeeze())
+    Q, Qd, Qdd = tr.motion_samples(parts["C"], Tf)
+    PP = tr.point_parameter_values(p)
+    Z = forces.solve(Q, Qd, Qdd, PP, Tf)
+    y = L.split(forces.nlp_point(parts["C"], Tf, Z, Q, Qd, Qdd, PP))
+    out = dict(parts)
+    for block in ("a", "u", "e", "lam"):
+        out[block] = y[block]
+    change = np.abs(np.asarray(y["a"]) - np.asarray(parts["a"]))
+    record = {"method": "each point's bounded least squares at the solved motion",
+              "activation_change_max": float(change.max()) if change.size else 0.0,
+              "activation_change_rms": float(np.sqrt(np.mean(change ** 2))) if change.size else 0.0}
+    return L.join(out), record
 
 
 def pointwise_applies(tr) -> bool:

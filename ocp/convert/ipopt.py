@@ -20,6 +20,8 @@ from ..blas_threads import pin_casadi_blas
 from ..io import signals
 from ..io.solver_log import TABLE_PRINT_LEVEL, SolverEvents, captured
 from .assembly import gauss_newton_hessian
+from .closing_forces import ClosingForces
+from .held import pointwise_applies, polish_forces
 from .options import SolverOptions
 from .report import build_solution
 from .solution import Solution
@@ -122,6 +124,15 @@ class IpoptSolver:
             warm["hess_lag"] = gauss_newton_hessian(tr)
         self.warm_solver = ca.nlpsol("conversion_warm", "ipopt", problem, warm)
         self.build_s = time.perf_counter() - t0
+        self._closing_forces: ClosingForces | None = None
+
+    @property
+    def closing_forces(self) -> ClosingForces:
+        """Each point's least squares in its forces (built on first use, then
+        kept for every solve of this problem: a series' re-solves)."""
+        if self._closing_forces is None:
+            self._closing_forces = ClosingForces(self.tr)
+        return self._closing_forces
 
     def solve(self, *, fix_motion: bool = False, scale=None, ext=None,
               warm: WarmStart | None = None, mode: str | None = None, title: str | None = None) -> Solved:
@@ -182,7 +193,14 @@ class IpoptSolver:
                                     f"{left_over(tr, x, last)}")
         # (wall s, objective, largest violation) per iteration, for the record
         stats["history"] = [[it.wall_s, it.objective, it.violation] for it in self.watch.history]
-        sol = build_solution(tr, x, p, solver="ipopt", status=status,
+        reported = x
+        if not fix_motion and pointwise_applies(tr) and np.all(np.isfinite(x)):
+            # The solved motion's own forces, to each point's optimum (ocp.convert.held).
+            t1 = time.perf_counter()
+            reported, stats["forces"] = polish_forces(self.closing_forces, x, p)
+            stats["forces"]["objective_ipopt"] = float(tr.objective_function(x, p))
+            stats["forces"]["wall_s"] = time.perf_counter() - t1
+        sol = build_solution(tr, reported, p, solver="ipopt", status=status,
                              converged=status in _SUCCESS, iterations=stats["iterations"],
                              stats=stats, mode=mode or ("inverse" if fix_motion else "convert"))
         return Solved(sol, WarmStart(x, np.asarray(out["lam_x"]).ravel(), np.asarray(out["lam_g"]).ravel()))

@@ -12,7 +12,6 @@ from dataclasses import replace
 from ..model.types import Model
 from ..motion.bspline import fit_trajectory
 from .bfgs import BfgsSolver
-from .closing_forces import ClosingForces
 from .ipopt import IpoptSolver, Solved, WarmStart
 from .options import ConversionOptions, MuscleOptions, TranscriptionOptions
 from .problem import ConversionProblem
@@ -98,7 +97,7 @@ def solve_from_start(solver: IpoptSolver, *, initialize: str | None = None, scal
         # (on the Bandai kick 4.7 s against 46 IPOPT iterations in 56–71 s
         # under load, the same full solve after it: docs/real_captures.md).
         t0 = time.perf_counter()
-        forces = ClosingForces(tr)
+        forces = solver.closing_forces
         build_s += time.perf_counter() - t0
         t0 = time.perf_counter()
         warm = WarmStart(forces.capture_point(scale))
@@ -114,7 +113,7 @@ def solve_from_start(solver: IpoptSolver, *, initialize: str | None = None, scal
                  "tau_ext_rms": m["tau_ext_rms"], "balance_residual_rms": m["balance_residual_rms"]}
     elif initialize == "closing-forces":
         t0 = time.perf_counter()
-        forces = ClosingForces(tr)
+        forces = solver.closing_forces
         build_s += time.perf_counter() - t0
         t0 = time.perf_counter()
         x = forces.capture_point(scale)

@@ -94,8 +94,11 @@ def test_verbose_prints_every_iteration_and_the_log_holds_ipopts_table(verbose_r
     rows = iteration_rows(parts[-1][1])
     assert [r.index for r in rows] == list(range(m["iterations"] + 1))
     assert f"--- {m['status']} after {m['iterations']} iterations" in log
-    # the last row is the solution metrics.json reports (the NLP's whole objective; IPOPT prints 8 digits)
-    assert rows[-1].objective == pytest.approx(m["objective_terms"]["total"], rel=1e-7)
+    # the last row is IPOPT's own final point (the NLP's whole objective; IPOPT prints 8 digits),
+    # recorded beside the reported solution, whose forces are each point's optimum at its motion
+    stats = json.loads((out / "solution" / "solution.json").read_text())["stats"]
+    assert rows[-1].objective == pytest.approx(stats["forces"]["objective_ipopt"], rel=1e-7)
+    assert m["objective_terms"]["total"] == pytest.approx(stats["forces"]["objective_ipopt"], rel=1e-3)
     assert "EXIT: Optimal Solution Found." in parts[-1][1]
 
 

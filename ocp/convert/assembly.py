@@ -114,7 +114,9 @@ def end_values(tr, parts) -> End:
     q = Quadrature.of(tr)
     ini = {s.name: q.initial(parts[s.name], parts[f"{s.name}_start"]) for s in tr.states if s.name in parts}
     fin = {s.name: q.final(parts[s.name], parts[f"{s.name}_start"]) for s in tr.states if s.name in parts}
-    return End(parts["T"], ini, fin)
+    C = parts.get("C")
+    poses = None if C is None else (C[0, :].T, C[-1, :].T)      # clamped: the ends are the end coefficients
+    return End(parts["T"], ini, fin, poses, tr.capture_end_poses, tr.q_scale)
 
 
 def terminal_expr(tr, parts, goals=None):

@@ -20,6 +20,9 @@ from .goals import GOALS
 #: Upper bounds that keep a typo from running for minutes or from making the
 #: NLP meaningless (the ranges are listed in docs/conversion.md, "Option ranges").
 MAX_WEIGHT = 1e12
+#: weights.ends of a motion cut from a longer clip (weights.ends None); the
+#: trade-off between the seams and tracking is measured in docs/export.md
+WINDOW_ENDS = 3.0
 MAX_SPANS = 2000
 MIN_KNOT_SPACING_S, MAX_KNOT_SPACING_S = 0.005, 10.0
 MAX_ITERATIONS = 100_000
@@ -56,6 +59,12 @@ class Weights:
         / 1 cm)² ds, between the points where footprints are hard constraints.
     duration: (T / T_capture − 1)² — keeps the duration near the captured one
         unless feasibility needs otherwise (tracking objective only).
+    ends: ‖q − q_capture‖² at the motion's first and last instants (the
+        capture's sampled frames there; units as tracking) — a window
+        spliced back into its clip meets it at its seams.  None (the
+        default): WINDOW_ENDS for a motion cut from a longer clip (its
+        import recorded the window), 0 otherwise; a whole motion keeps its
+        ends free, as the paper's fatigued kick ends lower.
 
     Every weight is in 0 … 1e12.
     """
@@ -66,9 +75,12 @@ class Weights:
     contact: float = 1.0e-3
     footprint: float = 10.0
     duration: float = 1.0
+    ends: float | None = None
 
     def __post_init__(self):
-        for name in ("residual", "tracking", "effort", "actuator", "contact", "footprint", "duration"):
+        for name in ("residual", "tracking", "effort", "actuator", "contact", "footprint", "duration", "ends"):
+            if name == "ends" and self.ends is None:
+                continue
             _finite(**{f"weight '{name}'": getattr(self, name)})
             _within(f"weight '{name}'", getattr(self, name), 0.0, MAX_WEIGHT)
 

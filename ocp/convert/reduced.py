@@ -60,8 +60,10 @@ class ReducedObjective:
         motion_rows = self._motion_rows_function()
         self._motion_rows = None if motion_rows is None else Buffered(map_points(tr, motion_rows))
         Tf = ca.MX.sym("Tf")
-        end = terminal_expr(tr, {"T": Tf}, goals)
-        self._terminal = None if end is None else ca.Function("terminal", [Tf], [end, ca.gradient(end, Tf)])
+        C = ca.MX.sym("C", tr.basis.n_coefficients, tr.layout_counts.nq)
+        end = terminal_expr(tr, {"T": Tf, "C": C}, goals)
+        self._terminal = None if end is None else ca.Function(
+            "terminal", [C, Tf], [end, ca.gradient(end, C), ca.gradient(end, Tf)])
 
     def _point_symbols(self):
         """One point's symbols: q, q̇, q̈, the closing forces' z, T/T_capture, the point parameters."""
@@ -181,8 +183,9 @@ class ReducedObjective:
         grad = dC.ravel(order="F")
         dTf = float(gT.sum() - (np.sum(gqd * Qd) + 2 * np.sum(gqdd * Qdd)) / Tf)
         if self._terminal is not None:
-            v, dv = self._terminal(Tf)
+            v, dvC, dv = self._terminal(self.coefficients(theta), Tf)
             f += float(v)
+            grad = grad + np.asarray(dvC).ravel(order="F")
             dTf += float(dv)
         if self.free_duration:
             lo, hi = self.duration_bounds

@@ -118,6 +118,10 @@ class BSplineCollocation:
         self.global_constraints = tuple(StateQuadrature(s) for s in self.states)
         self.capture_coefficients = self._refit_capture()
         self.q_capture = cap.q(cap.t0 + self.s * cap.duration).T  # (nq, N)
+        #: the capture's first and last poses (s = 0, 1), for the ends goal: the
+        #: sampled frames themselves where known (the spline smooths its ends too)
+        self.capture_end_poses = cap.end_samples or tuple(
+            np.asarray(cap.q(np.array([t]))).ravel() for t in (cap.t0, cap.t0 + cap.duration))
 
     def _contact_phases(self, problem) -> None:
         """Contact points that ever touch, and where and when."""

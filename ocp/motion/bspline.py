@@ -74,6 +74,8 @@ class SplineTrajectory:
     coefficients: np.ndarray = field(repr=False)
     t0: float
     duration: float
+    #: the sampled first and last poses the spline was fitted to (None: not from samples)
+    end_samples: tuple | None = field(default=None, repr=False)
 
     def _s(self, t) -> np.ndarray:
         return (np.asarray(t, float).ravel() - self.t0) / self.duration
@@ -98,7 +100,7 @@ class SplineTrajectory:
 
     def with_coefficients(self, coefficients: np.ndarray, duration: float | None = None) -> "SplineTrajectory":
         return SplineTrajectory(self.names, self.basis, np.asarray(coefficients, float), self.t0,
-                                self.duration if duration is None else float(duration))
+                                self.duration if duration is None else float(duration), self.end_samples)
 
 
 def _lstsq(B: np.ndarray, y: np.ndarray, smoothing: float, n_coef: int, basis: BSplineBasis) -> np.ndarray:
@@ -169,4 +171,4 @@ def fit_trajectory(times: Sequence[float], values: np.ndarray, names: Sequence[s
                 else:
                     lo = mid + 1
             basis, c, _ = best if best[0].n_spans == hi else fit(hi)
-    return SplineTrajectory(tuple(names), basis, c, t0, T)
+    return SplineTrajectory(tuple(names), basis, c, t0, T, (y[0].copy(), y[-1].copy()))

@@ -56,6 +56,15 @@ class CaptureWindow:
             out[BELT_KEY] = f"{_text(self.belt[0])} {_text(self.belt[1])}"
         return out
 
+    def cut_from_clip(self) -> bool:
+        """Is the window shorter than the clip it was cut from (by more than
+        half a frame at either end)?  Unknown clips count as not."""
+        if self.frames is None or not self.frame_time:
+            return False
+        end = (self.frames - 1) * self.frame_time
+        half = 0.5 * self.frame_time
+        return self.t0 > half or self.t1 < end - half
+
     def narrowed(self, t0: float, t1: float, *, shift_m: float = 0.0,
                  belt: tuple[float, float] | None = None) -> "CaptureWindow":
         """The record of the part [t0, t1] of this window, moved as said."""

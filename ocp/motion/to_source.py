@@ -162,11 +162,14 @@ def apply_to_source(source_motion: SkeletonMotion | str | os.PathLike,
         table.select(list(model.independent_coordinates)).check_finite()
     dt = source_motion.frame_time
     t_ref = ref.time
-    # Output frames: the converted duration at the source's frame rate.
+    # Output frames: the converted duration at the source's frame rate, the
+    # first and last on the converted motion's first and last instants (a
+    # stretch of at most half a frame over the window), so that a window
+    # spliced into its clip ends on its own last pose, not a fraction of a
+    # frame before it.
     n_out = int(round((conv.time[-1] - conv.time[0]) / dt)) + 1 if conv.n_frames > 1 else 1
-    t_out = conv.time[0] + dt * np.arange(n_out)
-    phase = (t_out - conv.time[0]) / (conv.time[-1] - conv.time[0]) if conv.n_frames > 1 \
-        else np.zeros(1)
+    phase = np.linspace(0.0, 1.0, n_out) if n_out > 1 else np.zeros(1)
+    t_out = conv.time[0] + phase * (conv.time[-1] - conv.time[0])
     t_ref_out = t_ref[0] + phase * (t_ref[-1] - t_ref[0])
     x_src = t_ref_out / dt                               # fractional source frame
     x_ref = np.interp(t_ref_out, t_ref, np.arange(t_ref.size))

@@ -59,10 +59,11 @@ def _reimport(src, out, first, n, dt, tmp, extra=()):
 
 def _errors(expected, times, re, model, skip=()):
     """Per coordinate: RMS of re-import − expected (degrees, metres), the
-    expected table sampled at the written frames (the motion's own times at
-    the source's frame rate, as apply_to_source samples it)."""
+    expected table sampled at the written frames (the motion's own span
+    from its first to its last instant, one written frame per source frame
+    time, as apply_to_source samples it)."""
     rot = set(rotational_coordinates(model))
-    tc = times[0] + (re.time - re.time[0])
+    tc = times[0] + (re.time - re.time[0]) / (re.time[-1] - re.time[0]) * (times[-1] - times[0])
     out = {}
     for k, c in enumerate(model.independent_coordinates):
         if c in skip:
@@ -100,6 +101,16 @@ def test_bandai_converted_window_spliced_into_the_whole_clip(bandai_run, tmp_pat
     # outside the window: the source's frames, to the last printed digit
     assert np.array_equal(back.frames[:first], src.frames[:first])
     assert np.array_equal(back.frames[first + n:], src.frames[last + 1:])
+    # the seams: the window's first and last frames as close to the capture as
+    # its middle (the ends goal of a window cut from a clip, weights.ends): the
+    # largest joint orientation change per written frame
+    assert n == last - first + 1
+    Ra, Rb = src.joint_rotations()[first:last + 1], back.joint_rotations()[first:first + n]
+    cos = (np.einsum("fjik,fjik->fj", Ra, Rb) - 1.0) / 2.0
+    per_frame = np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))).max(axis=1)
+    middle = float(np.median(per_frame[1:-1]))
+    assert max(per_frame[0], per_frame[-1], *summary["seam_deg"]) < 0.5 * middle, \
+        (per_frame[[0, -1]], summary["seam_deg"], middle)
 
     # re-imported over the written window: the converted motion, put back
     # where the capture was (the floor shift undone)
@@ -125,7 +136,7 @@ def test_bandai_converted_window_spliced_into_the_whole_clip(bandai_run, tmp_pat
                                   m.joint_rotations()[:, toes])
         a, b = rel(src)[first:last + 1], rel(back)[first:first + n]
         turn = np.degrees(np.arccos(np.clip((np.einsum("nij,nij->n", a, b) - 1) / 2, -1, 1)))
-        mtp = np.interp(conv.time[0] + src.frame_time * np.arange(n), conv.time,
+        mtp = np.interp(conv.time[0] + np.linspace(0.0, 1.0, n) * (conv.time[-1] - conv.time[0]), conv.time,
                         conv.data[:, conv.labels.index(f"mtp_angle_{side}")])
         assert n == last - first + 1
         change = np.abs(mtp - ref.data[:, ref.labels.index(f"mtp_angle_{side}")])

@@ -11,10 +11,11 @@ from .base import End, Goal
 from .contact import ContactDistribution
 from .duration import Duration
 from .effort import Effort
+from .ends import Ends
 from .footprint import FOOTPRINT_UNIT_M, Footprint
 from .presets import GOALS, goals_of
 from .residual import Residual
 from .tracking import Tracking
 
 __all__ = ["GOALS", "End", "Goal", "goals_of", "FOOTPRINT_UNIT_M", "Residual", "Tracking", "Effort",
-           "Actuator", "ContactDistribution", "Footprint", "Duration"]
+           "Actuator", "ContactDistribution", "Footprint", "Duration", "Ends"]

@@ -28,6 +28,11 @@ class End:
     duration_factor: object                 # T / T_capture
     initial: dict                           # state name -> value at s = 0
     final: dict                             # state name -> value at s = 1
+    #: the pose at s = 0 and at s = 1 (nq each), where the coefficients are known
+    poses: tuple | None = None
+    #: the capture's pose at s = 0 and s = 1, and each coordinate's tracking unit
+    capture_poses: tuple | None = None
+    q_scale: np.ndarray | None = None
 
 
 @dataclass(frozen=True)

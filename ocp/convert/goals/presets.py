@@ -2,7 +2,8 @@
 
 * tracking (``ocp convert``'s default): J dominant (``weights.residual``),
   plus tracking, effort, actuator, contact distribution, footprint drift and
-  duration, each at its weight.
+  duration, each at its weight; the ends goal at ``weights.ends`` (a
+  window cut from a longer clip: ocp.study.run.convert_problem).
 * paper: J alone with weight 1 — the paper's eq. 9 — plus the regularisers
   the problem needs at their tracking-objective sizes relative to J, i.e.
   divided by ``weights.residual`` (actuator, contact distribution,
@@ -25,6 +26,7 @@ from .base import Goal
 from .contact import ContactDistribution
 from .duration import Duration
 from .effort import Effort
+from .ends import Ends
 from .footprint import Footprint
 from .residual import Residual
 from .tracking import Tracking
@@ -37,7 +39,7 @@ from .tracking import Tracking
 PAPER_EFFORT = 1e-8
 
 GOALS: dict[str, type[Goal]] = {g.name: g for g in (
-    Residual, Tracking, Effort, Actuator, ContactDistribution, Footprint, Duration)}
+    Residual, Tracking, Effort, Actuator, ContactDistribution, Footprint, Duration, Ends)}
 
 
 def goals_of(options) -> tuple[Goal, ...]:
@@ -55,6 +57,9 @@ def goals_of(options) -> tuple[Goal, ...]:
         if footprints != "free":
             goals.append(Footprint(w.footprint))
         goals.append(Duration(w.duration))
+    if w.ends:
+        # relative to J as in the tracking objective (the paper's: J alone at weight 1)
+        goals.append(Ends(w.ends / w.residual if options.objective == "paper" else w.ends))
     for name, weight in options.goals.items():
         goals = [g for g in goals if g.name != name] + [GOALS[name](weight)]
     return tuple(g for g in goals if g.weight > 0)

@@ -124,7 +124,11 @@ def test_metrics_json_is_written_last_with_the_documented_keys(converted):
 
 
 def test_options_yaml_reloads_to_the_options_used(converted):
-    assert from_dict(ConversionOptions, load_yaml(converted / "options.yaml")) == OPTIONS
+    """The options as used: weights.ends resolved (0: a whole motion, not a window cut from a clip)."""
+    import dataclasses
+    used = dataclasses.replace(OPTIONS, weights=dataclasses.replace(OPTIONS.weights, ends=0.0))
+    assert OPTIONS.weights.ends is None
+    assert from_dict(ConversionOptions, load_yaml(converted / "options.yaml")) == used
 
 
 def test_motion_mot_is_the_solution_trajectory_in_degrees(converted):

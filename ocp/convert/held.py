@@ -5,22 +5,28 @@ dynamics, no fatigue inside the motion), the held problem falls apart into
 one bounded least squares per point in that point's forces, the problem of
 :mod:`.closing_forces`; its rows are the goals' own, so its minimum is the
 held NLP's minimum (up to the ridge of :data:`.closing_forces.RIDGE` on the
-variables no goal regularises), found to the KKT conditions of each point's
-convex problem rather than to IPOPT's tolerance on the whole — which matters
-for the activations: the effort goal's share of the objective is far below
-IPOPT's tolerance, so IPOPT leaves them where its iterations stopped.  It is the class of OpenSim's Static
-Optimization — one small problem per frame — and needs neither the NLP's
-derivative blocks nor its solver, which is where an IPOPT solve of the
-held problem spent most of its time on densely sampled captures
-(docs/comparisons.md).
+variables no goal regularises), found to each point's KKT conditions within
+the active set's tolerance rather than to IPOPT's tolerance on the whole.
+It is the class of OpenSim's Static Optimization — one small problem per
+frame — and needs neither the NLP's derivative blocks nor its solver,
+which is where an IPOPT solve of the held problem spent most of its time
+on densely sampled captures (docs/comparisons.md).
 
 The same holds for a conversion's forces once its motion is solved: for
 that motion the forces are each point's least squares.  IPOPT stops (at its
 tolerance, or on the watch's plateau) long before it resolves the effort
 goal, whose share of the objective is tiny, so its activations can be far
-from the motion's minimum-effort ones (on the front kick with the right leg
-at 30 %: a mean of 0.33 against 0.16, up to 1.0 apart) — and a fatigue
-series fatigues the body by them.  :func:`polish_forces` replaces them.
+from the motion's sharing (on the front kick with the right leg at 30 %:
+a mean of 0.33 against the least squares' 0.16, up to 1.0 apart) — and a
+fatigue series fatigues the body by them.  :func:`polish_forces` replaces
+them.
+
+Neither resolves every activation.  A muscle that barely changes any
+joint's residual in a pose (tiny moment arms) is decided by the effort goal
+alone, whose gradient there (~1e-13 of the least squares' scale) is below
+the active set's KKT tolerance (1e-10 of the gradient's scale): two solves
+of nearly the same motion, one warm-started, gave objectives equal to
+1e-13 and activations up to 0.94 apart (docs/fatigue.md).
 """
 from __future__ import annotations
 
@@ -29,6 +35,7 @@ import time
 import numpy as np
 
 from ..io.solver_log import SolverEvents
+from .active_set import WarmBoundedLeastSquares
 from .closing_forces import ClosingForces
 from .report import build_solution
 from .solution import Solution
@@ -36,18 +43,21 @@ from .solution import Solution
 METHOD = "least-squares"
 
 
-def polish_forces(forces: ClosingForces, x: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, dict]:
+def polish_forces(forces: ClosingForces, x: np.ndarray, p: np.ndarray,
+                  warm: WarmBoundedLeastSquares | None = None) -> tuple[np.ndarray, dict]:
     """``x`` with its forces (activations, controls, τ_ext, ground
     reactions) replaced by each point's least squares at x's motion; the
     motion, the duration and any free footprints stay as they are.  τ_ext
-    then closes the dynamics exactly.  Returns (x, what changed)."""
+    then closes the dynamics exactly.  ``warm``: an active-set solver kept
+    from the last polish (a series' next repetition; 4–5× faster than
+    BVLS's start).  Returns (x, what changed)."""
     tr = forces.tr
     L = tr.layout
     parts = L.split(x)
     Tf = float(np.asarray(parts["T"]).squeeze())
     Q, Qd, Qdd = tr.motion_samples(parts["C"], Tf)
     PP = tr.point_parameter_values(p)
-    Z = forces.solve(Q, Qd, Qdd, PP, Tf)
+    Z = forces.solve(Q, Qd, Qdd, PP, Tf, warm)
     y = L.split(forces.nlp_point(parts["C"], Tf, Z, Q, Qd, Qdd, PP))
     out = dict(parts)
     for block in ("a", "u", "e", "lam"):

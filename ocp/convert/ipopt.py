@@ -125,6 +125,7 @@ class IpoptSolver:
         self.warm_solver = ca.nlpsol("conversion_warm", "ipopt", problem, warm)
         self.build_s = time.perf_counter() - t0
         self._closing_forces: ClosingForces | None = None
+        self._polish = None                  # the polish's active set, kept between solves
 
     @property
     def closing_forces(self) -> ClosingForces:
@@ -195,9 +196,11 @@ class IpoptSolver:
         stats["history"] = [[it.wall_s, it.objective, it.violation] for it in self.watch.history]
         reported = x
         if not fix_motion and pointwise_applies(tr) and np.all(np.isfinite(x)):
-            # The solved motion's own forces, to each point's optimum (ocp.convert.held).
+            # The solved motion's own forces: each point's least squares (ocp.convert.held).
             t1 = time.perf_counter()
-            reported, stats["forces"] = polish_forces(self.closing_forces, x, p)
+            if self._polish is None:
+                self._polish = self.closing_forces.active_set()
+            reported, stats["forces"] = polish_forces(self.closing_forces, x, p, self._polish)
             stats["forces"]["objective_ipopt"] = float(tr.objective_function(x, p))
             stats["forces"]["wall_s"] = time.perf_counter() - t1
         sol = build_solution(tr, reported, p, solver="ipopt", status=status,

@@ -90,3 +90,28 @@ def test_inverse_mode_point_by_point_never_builds_the_nlp():
     # The same optimum (the least squares' ridge of 1e-10 on the friction
     # edges is the only difference in the problems).
     assert sol.objective["total"] == pytest.approx(ipopt.objective["total"], rel=1e-7)
+
+
+def test_a_conversion_reports_its_motions_own_forces():
+    """After IPOPT (no states): the motion is IPOPT's, the forces each
+    point's least squares at that motion (ocp.convert.held.polish_forces),
+    so τ_ext closes the dynamics rows exactly and the friction rows hold."""
+    tr = small_problem("fixed", "tracking")
+    solved = IpoptSolver(tr).solve()
+    sol, x_ipopt = solved.solution, solved.warm.x
+    assert sol.converged and "forces" in sol.stats
+    parts = tr.layout.split(x_ipopt)
+    np.testing.assert_allclose(sol.coefficients, parts["C"], rtol=0, atol=0)      # the motion untouched
+    # the reported point, rebuilt from the solution: its dynamics rows vanish
+    x = tr.layout.join({**parts, "a": sol.activations.T, "u": sol.controls.T,
+                        "e": (sol.tau_ext / tr.tau_scale).T, "lam": (sol.contact_forces / tr.weight).reshape(tr.N, -1).T})
+    p = tr.parameters()
+    g = np.asarray(_constraints(tr, x, p)).ravel()
+    assert np.abs(g[tr.row_range("dynamics")]).max() < 1e-10
+    assert g[tr.row_range("friction")].min() >= -1e-12
+    Q, Qd, Qdd = tr.motion_samples(parts["C"], float(np.asarray(parts["T"]).squeeze()))
+    cf = ClosingForces(tr)
+    Z = cf.solve(Q, Qd, Qdd, tr.point_parameter_values(p), float(np.asarray(parts["T"]).squeeze()))
+    np.testing.assert_allclose(sol.activations, Z[:cf.nm].T, atol=1e-9)
+    assert sol.stats["forces"]["activation_change_max"] >= 0.0
+    assert sol.objective["total"] == pytest.approx(float(tr.objective_function(x, p)), rel=1e-12)

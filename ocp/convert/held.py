@@ -35,7 +35,6 @@ import time
 import numpy as np
 
 from ..io.solver_log import SolverEvents
-from .active_set import WarmBoundedLeastSquares
 from .closing_forces import ClosingForces
 from .report import build_solution
 from .solution import Solution
@@ -43,21 +42,22 @@ from .solution import Solution
 METHOD = "least-squares"
 
 
-def polish_forces(forces: ClosingForces, x: np.ndarray, p: np.ndarray,
-                  warm: WarmBoundedLeastSquares | None = None) -> tuple[np.ndarray, dict]:
+def polish_forces(forces: ClosingForces, x: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, dict]:
     """``x`` with its forces (activations, controls, τ_ext, ground
     reactions) replaced by each point's least squares at x's motion; the
     motion, the duration and any free footprints stay as they are.  τ_ext
-    then closes the dynamics exactly.  ``warm``: an active-set solver kept
-    from the last polish (a series' next repetition; 4–5× faster than
-    BVLS's start).  Returns (x, what changed)."""
+    then closes the dynamics exactly.  Each point starts from BVLS's
+    start, never from an earlier solve's active set, so the forces depend
+    on the motion alone (within the least squares' tolerance a warm start
+    can land elsewhere, which a resumed series could not repeat).  Returns
+    (x, what changed)."""
     tr = forces.tr
     L = tr.layout
     parts = L.split(x)
     Tf = float(np.asarray(parts["T"]).squeeze())
     Q, Qd, Qdd = tr.motion_samples(parts["C"], Tf)
     PP = tr.point_parameter_values(p)
-    Z = forces.solve(Q, Qd, Qdd, PP, Tf, warm)
+    Z = forces.solve(Q, Qd, Qdd, PP, Tf)
     y = L.split(forces.nlp_point(parts["C"], Tf, Z, Q, Qd, Qdd, PP))
     out = dict(parts)
     for block in ("a", "u", "e", "lam"):

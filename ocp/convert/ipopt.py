@@ -125,7 +125,6 @@ class IpoptSolver:
         self.warm_solver = ca.nlpsol("conversion_warm", "ipopt", problem, warm)
         self.build_s = time.perf_counter() - t0
         self._closing_forces: ClosingForces | None = None
-        self._polish = None                  # the polish's active set, kept between solves
 
     @property
     def closing_forces(self) -> ClosingForces:
@@ -198,9 +197,11 @@ class IpoptSolver:
         if not fix_motion and pointwise_applies(tr) and np.all(np.isfinite(x)):
             # The solved motion's own forces: each point's least squares (ocp.convert.held).
             t1 = time.perf_counter()
-            if self._polish is None:
-                self._polish = self.closing_forces.active_set()
-            reported, stats["forces"] = polish_forces(self.closing_forces, x, p, self._polish)
+            # From BVLS's start every time, never from the last solve's active
+            # set: the forces then depend on the motion alone, so a resumed
+            # series repeats the uninterrupted one (the least squares leaves
+            # some activations free within its tolerance: docs/fatigue.md).
+            reported, stats["forces"] = polish_forces(self.closing_forces, x, p)
             stats["forces"]["objective_ipopt"] = float(tr.objective_function(x, p))
             stats["forces"]["wall_s"] = time.perf_counter() - t1
         sol = build_solution(tr, reported, p, solver="ipopt", status=status,

@@ -43,7 +43,7 @@ from .mapping import MotionMapping, ResolvedMapping, choose_mapping, load_mappin
 from .opensim_setup import IKSetup
 from .read import read_motion
 from .tables.c3d_record import C3DRecord
-from .tables.common import window_mask
+from .tables.common import TIME_TOLERANCE, window_mask
 from .tables.coordinates import CoordinateTable
 from .tables.markers import MarkerTable
 from .tables.skeleton_motion import AXIS_INDEX, SkeletonMotion
@@ -107,7 +107,12 @@ def _window(motion, t0, t1):
     hi = time[-1] if t1 is None else float(t1)
     if isinstance(motion, MarkerTable):
         return motion.window(lo, hi)
-    mask = window_mask(time, lo, hi, motion.source, "frame")
+    # Frame times are k · frame_time, and files print the frame time rounded
+    # (BVH: 0.0333333 for 1/30 s), so frame 60 of a 30 Hz clip lies at
+    # 1.999998 s: a window from 2.0 s must still start there.  A hundredth
+    # of a frame covers that rounding up to frame 10 000.
+    tolerance = max(TIME_TOLERANCE, 0.01 * motion.frame_time)
+    mask = window_mask(time, lo, hi, motion.source, "frame", tolerance)
     first = int(np.argmax(mask))
     return _WindowedSkeleton(replace(motion, frames=motion.frames[mask]), first)
 

@@ -10,9 +10,12 @@ from ocp.errors import MotionError
 from ocp.model import load_model
 from ocp.motion.capture_window import (BELT_KEY, CLIP_KEY, SHIFT_KEY, WINDOW_KEY, CaptureWindow,
                                        off_ground, recorded_window)
+from ocp.motion.bvh import read_bvh
 from ocp.motion.floor import displaced
-from ocp.motion.tables.skeleton_motion import axis_rotation, euler_matrix
+from ocp.motion.retarget import _window
+from ocp.motion.tables.skeleton_motion import SkeletonMotion, axis_rotation, euler_matrix
 from ocp.motion.to_source import joint_angles
+from tests.conftest import shared_file
 
 
 def test_header_round_trip():
@@ -91,3 +94,25 @@ def test_joint_angles_nearest_rotation_with_fewer_dof():
     g = [np.arccos(np.clip((np.trace(np.einsum("nji,njk->nik", axis_rotation("X", grid[:, k]), R1),
                                      axis1=1, axis2=2) - 1) / 2, -1, 1)) for k in range(21)]
     assert np.all(np.argmin(np.array(g), axis=0) == 10)
+
+
+def test_a_window_is_cut_from_its_clip_unless_it_spans_it():
+    """``cut_from_clip`` decides the ends goal's default (weights.ends):
+    a window inside its clip, not the whole clip, not an unknown one."""
+    dt = 0.0333333
+    assert CaptureWindow(1.0, 1.6, 358, dt).cut_from_clip()
+    assert CaptureWindow(0.0, 357 * dt, 358, dt).cut_from_clip() is False          # the whole clip
+    assert CaptureWindow(0.4 * dt, 357 * dt, 358, dt).cut_from_clip() is False     # within half a frame
+    assert CaptureWindow(0.0, 300 * dt, 358, dt).cut_from_clip()                   # ends early
+    assert CaptureWindow(1.0, 1.6).cut_from_clip() is False                        # clip unknown (a .mot)
+
+
+def test_a_frame_window_takes_frames_whose_printed_times_round_below_it():
+    """A BVH prints its frame time rounded (0.0333333 for 1/30 s): frame 60
+    lies at 1.999998 s, and ``--t0 2.0`` starts there (it started a frame
+    later, at 2.0333 s, with the files' 1e-6 s time tolerance)."""
+    motion = read_bvh(shared_file("data", "bandai-namco-NC", "dataset-1_kick_normal_001.bvh"))
+    assert isinstance(motion, SkeletonMotion) and motion.frame_time == pytest.approx(0.0333333)
+    cut = _window(motion, 2.0, 2.8)
+    assert cut.first_frame == 60 and cut.motion.n_frames == 25           # frames 60 … 84 (2.799997 s)
+    assert _window(motion, 2.01, 2.8).first_frame == 61                  # a real hundredth of a second later

@@ -72,10 +72,11 @@ def rate(time: np.ndarray) -> float:
     return float((time.size - 1) / (time[-1] - time[0]))
 
 
-def window_mask(time: np.ndarray, t0: float, t1: float, source, kind: str) -> np.ndarray:
+def window_mask(time: np.ndarray, t0: float, t1: float, source, kind: str,
+                tolerance: float = TIME_TOLERANCE) -> np.ndarray:
     if t1 < t0:
         raise MotionError(f"window [{t0}, {t1}] s is empty; give t0 <= t1", source=source)
-    mask = (time >= t0 - TIME_TOLERANCE) & (time <= t1 + TIME_TOLERANCE)
+    mask = (time >= t0 - tolerance) & (time <= t1 + tolerance)
     if not mask.any():
         raise MotionError(f"no {kind} lies in the window [{t0}, {t1}] s; the data cover "
                           f"{time[0]:.6g} - {time[-1]:.6g} s", source=source)

@@ -104,7 +104,9 @@ def test_bvh_round_trip_on_the_bandai_kick(tmp_path, capsys):
     back = read_bvh(out)
     table = read_sto(mot)
     first = int(round(table.time[0] / src.frame_time))
-    assert summary["frames"] == back.n_frames == table.n_frames == 60
+    # frames 60 … 120 of the 30 Hz clip: 2 … 4 s with both ends (frame 60 lies at 1.999998 s,
+    # the file's frame time being rounded to 0.0333333)
+    assert first == 60 and summary["frames"] == back.n_frames == table.n_frames == 61
     assert back.frame_time == src.frame_time
     sk, bk = src.skeleton, back.skeleton
     # the source's hierarchy, channel layout and length unit

@@ -123,7 +123,7 @@ def _info(args: argparse.Namespace) -> int:
         print(f"  warning: {w}")
     for ph in info.get("contact_phases", []):
         print(f"  contact     {ph['point']}: {ph['t_start']:.3f}–{ph['t_end']:.3f} s at "
-              + ", ".join(f"{v:.3f}" for v in ph["footprint"]))
+              + ", ".join(f"{v:.3f}" for v in ph["footprint"]) + (" (slides)" if ph.get("slides") else ""))
     return 0
 
 
@@ -147,7 +147,8 @@ def contact_phases(path, model_spec, *, skeleton=None) -> list[dict]:
         sized, table, _ = retarget(path, model, skeleton=skeleton)
         model = sized
         times, q, _ = model_coordinates(table, model, allow_extra=True)
-    return [{"point": d.point, "t_start": d.t_start, "t_end": d.t_end, "footprint": list(d.footprint)}
+    return [{"point": d.point, "t_start": d.t_start, "t_end": d.t_end, "footprint": list(d.footprint),
+             "slides": d.slides}
             for d in detect_contact_phases(model, times, q)]
 
 

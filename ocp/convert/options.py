@@ -190,6 +190,9 @@ class ContactOptions:
     detection_height_m, detection_speed_m_s: a contact point is on the
         ground when lower than this above the floor and slower than this
         (relative to a treadmill's belt, which is estimated).
+    detection_slide_m: a detected phase whose point travels farther than
+        this from its footprint slides: only its height is held
+        (:mod:`ocp.motion.contacts`; a large value holds every footprint).
 
     Ranges: friction 0 < μ ≤ 10; ground_height_m within ±10 m; clearance_m
     0 … 0.5 m.
@@ -205,6 +208,7 @@ class ContactOptions:
     airborne: bool = False
     detection_height_m: float = 0.02
     detection_speed_m_s: float = 0.15
+    detection_slide_m: float = 0.03
 
     def __post_init__(self):
         _finite(friction=self.friction, ground_height_m=self.ground_height_m, clearance_m=self.clearance_m)
@@ -222,6 +226,9 @@ class ContactOptions:
             raise ValueError("detection_height_m must be between 0 and 0.2 m")
         if not 0.0 < self.detection_speed_m_s <= 2.0:
             raise ValueError("detection_speed_m_s must be between 0 and 2 m/s")
+        _finite(detection_slide_m=self.detection_slide_m)
+        if not 0.0 < self.detection_slide_m <= 10.0:
+            raise ValueError("detection_slide_m must be between 0 and 10 m")
 
     def for_detected(self) -> "ContactOptions":
         """These options for phases detected in a capture."""
@@ -231,7 +238,8 @@ class ContactOptions:
         """The motion layer's ground and contact-detection settings."""
         return ContactDetection(height_m=self.detection_height_m, speed_m_s=self.detection_speed_m_s,
                                 ground_height_m=self.ground_height_m,
-                                floor_tolerance_m=self.floor_tolerance_m, airborne=self.airborne)
+                                floor_tolerance_m=self.floor_tolerance_m, airborne=self.airborne,
+                                slide_m=self.detection_slide_m)
 
 
 @dataclass(frozen=True)

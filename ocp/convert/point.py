@@ -126,6 +126,14 @@ class Point:
         return self.pp["in_contact"]
 
     @property
+    def footprint_held(self):
+        """(3·nc) 1 for each footprint coordinate held: x, y, z of a contact
+        point in contact, only y (its height) when it slides."""
+        on, sl = self.in_contact, self.pp["slides"]
+        return ca.vertcat(*[v for k in range(on.numel())
+                            for v in (on[k] * (1 - sl[k]), on[k], on[k] * (1 - sl[k]))])
+
+    @property
     def footprint_target(self):
         """Where each contact point in contact must be (3·nc): the free
         footprint variables, or the given footprints."""

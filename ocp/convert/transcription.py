@@ -130,12 +130,17 @@ class BSplineCollocation:
         self.active = np.zeros((self.N, nc), bool)
         self.footprint = np.zeros((self.N, nc, 3))
         self.phase_of = -np.ones((self.N, nc), int)
+        #: in contact and sliding: height held, not where on the ground.  Free
+        #: footprints are variables held still, so nothing slides there.
+        self.sliding = np.zeros((self.N, nc), bool)
+        free = problem.options.contact.footprints == "free"
         for p, ph in enumerate(problem.contacts):
             k = self.contact_points.index(ph.point)
             on = (self.s >= ph.start) & (self.s <= ph.end)
             self.active[on, k] = True
             self.footprint[on, k] = ph.footprint
             self.phase_of[on, k] = p
+            self.sliding[on, k] = ph.slides and not free
 
     def _refit_capture(self) -> np.ndarray:
         cap = self.problem.capture
@@ -202,6 +207,7 @@ class BSplineCollocation:
                        Block("w", (1, 1), "quadrature weight on normalised time"),
                        Block("fp", (3 * c.nc, 1), "footprints"),
                        Block("in_contact", (c.nc, 1), "1 where a contact point is on the ground"),
+                       Block("slides", (c.nc, 1), "1 where a contact point on the ground slides"),
                        Block("body_load", (6 * c.nl, 1), "forces and torques on body points")])
 
     @cached_property
@@ -242,7 +248,8 @@ class BSplineCollocation:
         pv = self.p_layout.split_sym(p)
         fixed = {"scale": ca.repmat(pv["scale"], 1, self.N), "ext": pv["ext"], "q_capture": pv["q_capture"],
                  "w": ca.DM(self.w).T, "fp": ca.DM(self.footprint.reshape(self.N, 3 * self.layout_counts.nc).T),
-                 "in_contact": ca.DM(self.active.T.astype(float)), "body_load": ca.DM(self.body_loads)}
+                 "in_contact": ca.DM(self.active.T.astype(float)), "slides": ca.DM(self.sliding.T.astype(float)),
+                 "body_load": ca.DM(self.body_loads)}
         return ca.vertcat(*[fixed[b.name] for b in self.pp_layout.blocks])
 
     @cached_property

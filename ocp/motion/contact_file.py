@@ -7,11 +7,14 @@ given back::
     contact_phases:
       - {point: heel_medial_r, t_start: 0.00, t_end: 0.42}
       - {point: toe_tip_r, t_start: 0.10, t_end: 0.61, footprint: [0.21, 0.0, 0.08]}
+      - {point: toe_tip_l, t_start: 0.50, t_end: 0.90, slides: true}
 
 Times are the motion file's own (seconds).  ``point`` is one of the model's
 contact points.  Without ``footprint`` (ground coordinates, metres) the
 phase's footprint is where the point is at the middle frame of the phase, as
-detection does; with it, the conversion holds the point there.
+detection does; with it, the conversion holds the point there.  With
+``slides: true`` only the point's height is held on the ground, not where on
+it (a pivoting or skating foot; :mod:`ocp.motion.contacts`).
 """
 from __future__ import annotations
 
@@ -32,6 +35,7 @@ class ContactEntry:
     t_start: float
     t_end: float
     footprint: tuple[float, float, float] | None = None
+    slides: bool = False
 
 
 @dataclass(frozen=True)
@@ -96,6 +100,6 @@ def contact_phases_from_file(path: str | Path, model: Model, times: np.ndarray,
             footprint = tuple(float(v) for v in pos[int(np.argmin(np.abs(times - mid))), names.index(e.point)])
         else:
             footprint = tuple(float(v) for v in e.footprint)
-        out.append(DetectedPhase(e.point, float(e.t_start), float(e.t_end), footprint))
+        out.append(DetectedPhase(e.point, float(e.t_start), float(e.t_end), footprint, bool(e.slides)))
     _check_overlaps(spec.contact_phases, path)
     return tuple(out)

@@ -27,6 +27,12 @@ floor), or markers sliding on soft tissue; there the points lower than
 ``height_m`` and slower than ``PIVOT_SPEED_FACTOR`` × ``speed_m_s`` are on
 the ground.  The footprint of a phase is where the point is at
 the middle frame of the phase, on the floor (its height set to the floor's).
+A phase whose point travels farther than ``slide_m`` (3 cm) along the
+ground from that footprint *slides*: a pivoting or skating foot.  The
+conversion then holds only its height on the ground, not where on the
+ground it is (its forces stay inside the friction cone); held at one
+footprint, the Bandai kick's pivoting support foot cost 27° of pelvis
+rotation (docs/contacts.md).
 
 Phases can also be given explicitly (scenario files, built-in motions); the
 conversion treats both alike.
@@ -59,7 +65,8 @@ class ContactDetection:
     estimates it (module doc).  ``floor_tolerance_m``: how far the capture's
     floor may lie from the plane before the motion counts as not touching
     the ground.  ``airborne``: the motion has no ground contact (no phases;
-    no error when nothing touches)."""
+    no error when nothing touches).  ``slide_m``: a phase whose point travels
+    farther than this from its footprint slides (module doc)."""
     height_m: float = 0.02
     speed_m_s: float = 0.15
     min_duration_s: float = 0.05
@@ -67,6 +74,7 @@ class ContactDetection:
     belt_velocity: tuple[float, float] | None = None
     floor_tolerance_m: float = 0.10
     airborne: bool = False
+    slide_m: float = 0.03
 
 
 @dataclass(frozen=True)
@@ -89,12 +97,13 @@ class GroundFit:
 class ContactPhase:
     """Contact point ``point`` is on the ground for normalised time
     ``start ≤ s ≤ end`` (0 … 1 over the clip) at ``footprint`` (ground
-    coordinates, metres).  What the conversion, the built-in motions and
-    scenario files use."""
+    coordinates, metres); with ``slides`` only its height is held (module
+    doc).  What the conversion, the built-in motions and scenario files use."""
     point: str
     start: float
     end: float
     footprint: tuple[float, float, float]
+    slides: bool = False
 
 
 @dataclass(frozen=True)
@@ -104,13 +113,14 @@ class DetectedPhase:
     t_start: float
     t_end: float
     footprint: tuple[float, float, float]
+    slides: bool = False
 
     def normalised(self, t0: float, duration: float) -> ContactPhase | None:
         """The phase over normalised time of the clip [t0, t0 + duration];
         None when it lies outside."""
         a = max(0.0, (self.t_start - t0) / duration)
         b = min(1.0, (self.t_end - t0) / duration)
-        return ContactPhase(self.point, a, b, self.footprint) if b > a else None
+        return ContactPhase(self.point, a, b, self.footprint, self.slides) if b > a else None
 
 
 def contact_point_tracks(model: Model, times: np.ndarray, q: np.ndarray) -> tuple[tuple[str, ...], np.ndarray]:
@@ -245,6 +255,7 @@ def detect_contact_phases(model: Model, times, q, settings: ContactDetection | N
                 continue
             mid = (a + b) // 2
             fp = (float(pos[mid, k, 0]), fit.floor_m, float(pos[mid, k, 2]))
-            out.append(DetectedPhase(name, float(t[a]), float(t[b]), fp))
+            travel = np.linalg.norm(pos[a:b + 1, k][:, [0, 2]] - pos[mid, k][[0, 2]], axis=1).max()
+            out.append(DetectedPhase(name, float(t[a]), float(t[b]), fp, bool(travel > st.slide_m)))
     return out
 

@@ -79,7 +79,8 @@ def window_phases(phases, a: float, b: float, w0: float, w1: float) -> tuple[Con
     """Phases normalised over [a, b], renormalised over the window [w0, w1]."""
     if not phases or (w0, w1) == (a, b):
         return tuple(phases)
-    timed = (DetectedPhase(p.point, a + p.start * (b - a), a + p.end * (b - a), p.footprint) for p in phases)
+    timed = (DetectedPhase(p.point, a + p.start * (b - a), a + p.end * (b - a), p.footprint, p.slides)
+             for p in phases)
     return phases_from_detected(timed, w0, w1 - w0)
 
 
@@ -93,7 +94,8 @@ def refoot(phases, model: Model, times, q) -> tuple[ContactPhase, ...]:
     for p in phases:
         mid = t0 + 0.5 * (p.start + p.end) * duration
         j = int(np.argmin(np.abs(np.asarray(times) - mid)))
-        out.append(ContactPhase(p.point, p.start, p.end, tuple(float(v) for v in pos[j, names.index(p.point)])))
+        out.append(ContactPhase(p.point, p.start, p.end, tuple(float(v) for v in pos[j, names.index(p.point)]),
+                                p.slides))
     return tuple(out)
 
 

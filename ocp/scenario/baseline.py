@@ -118,6 +118,6 @@ def _write_contacts(folder: Path) -> None:
     metrics = json.loads((folder / MARKER).read_text())
     sol_t0 = json.loads((folder / "solution" / "solution.json").read_text())["t0"]
     T = float(metrics["duration_s"])
-    phases = [{"point": c["point"], "t_start": sol_t0 + c["start"] * T, "t_end": sol_t0 + c["end"] * T}
-              for c in problem["contacts"]]
+    phases = [{"point": c["point"], "t_start": sol_t0 + c["start"] * T, "t_end": sol_t0 + c["end"] * T,
+               **({"slides": True} if c.get("slides") else {})} for c in problem["contacts"]]
     atomic_write_text(folder / CONTACTS, dump_yaml({"contact_phases": phases}))

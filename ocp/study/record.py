@@ -77,7 +77,8 @@ def problem_info(problem: ConversionProblem, extra: dict | None = None) -> dict:
         "model": problem.model.name,
         "name": problem.name,
         "coordinates": list(problem.model.independent_coordinates),
-        "contacts": [{"point": c.point, "start": c.start, "end": c.end, "footprint": list(c.footprint)}
+        "contacts": [{"point": c.point, "start": c.start, "end": c.end, "footprint": list(c.footprint),
+                      "slides": c.slides}
                      for c in problem.contacts],
         "springs": [s.__dict__ for s in problem.springs],
         "gravity": list(problem.gravity_vector),

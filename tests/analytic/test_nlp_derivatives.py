@@ -16,7 +16,7 @@ from .models import spatial_chain
 
 
 def small_problem(footprints="fixed", objective="tracking", activation_dynamics="none", points=None,
-                  fatigue=None):
+                  fatigue=None, toe_slides=False):
     model = spatial_chain()
     muscle = Muscle("m1", "Thelen2003Muscle", 800.0, 0.1, 0.25, 0.1, 10.0,
                     GeometryPath((PathPoint("o", "pelvis", (0.02, -0.05, 0.05)),
@@ -31,7 +31,7 @@ def small_problem(footprints="fixed", objective="tracking", activation_dynamics=
     cap = fit_trajectory(t, q, model.independent_coordinates, n_spans=4)
     opts = ConversionOptions(objective=objective, contact=ContactOptions(footprints=footprints),
                              muscles=MuscleOptions(activation_dynamics=activation_dynamics), fatigue=fatigue)
-    phases = (ContactPhase("heel", 0.0, 0.6, (0.1, 0.0, 0.05)), ContactPhase("toe", 0.3, 1.0, (0.2, 0.0, 0.0)))
+    phases = (ContactPhase("heel", 0.0, 0.6, (0.1, 0.0, 0.05)), ContactPhase("toe", 0.3, 1.0, (0.2, 0.0, 0.0), toe_slides))
     return BSplineCollocation(ConversionProblem(model, cap, contacts=phases, options=opts), points=points)
 
 
@@ -47,7 +47,16 @@ def test_custom_derivatives_match_automatic(footprints, objective, dynamics, poi
     """Also with activation dynamics and fatigue, whose quadrature rows
     (Gauss–Legendre on Gauss points, trapezoidal on a uniform mesh) tie
     points together; fatigue also scales the muscle force."""
-    tr = small_problem(footprints, objective, dynamics, points, fatigue)
+    _check_derivatives(small_problem(footprints, objective, dynamics, points, fatigue), fatigue)
+
+
+@pytest.mark.parametrize("footprints", ["fixed", "penalty"])
+def test_custom_derivatives_with_a_sliding_contact(footprints):
+    """A sliding contact's footprint rows and drift are its height's alone."""
+    _check_derivatives(small_problem(footprints, "tracking", toe_slides=True), None)
+
+
+def _check_derivatives(tr, fatigue):
     nlp = tr.nlp
     x, p, f, g = nlp["x"], nlp["p"], nlp["f"], nlp["g"]
     lam_f = ca.MX.sym("lf")

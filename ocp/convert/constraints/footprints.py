@@ -21,7 +21,8 @@ class Footprints(PointConstraint):
     by neighbouring points), and the redundant rows of a flat foot would
     break IPOPT's constraint qualification; in between, the footprint goal
     keeps the foot still.  ``footprints: penalty`` drops the rows (the
-    paper's BFGS can hold footprints by the penalty only)."""
+    paper's BFGS can hold footprints by the penalty only).  A sliding
+    point's row is its height alone."""
     name = "footprints"
     meaning = "contact points in contact on their footprints"
     binds_held_motion = False
@@ -62,15 +63,16 @@ class Footprints(PointConstraint):
             ks = tuple(np.flatnonzero(tr.active[j]))
             if not held[j] or not ks:
                 continue
-            if ks not in chosen:
+            key = (ks, tuple(tr.sliding[j, list(ks)]))
+            if key not in chosen:
                 J = np.asarray(jac(tr.q_capture[:, j]))
-                cand = [(k, ax) for k in ks for ax in (1, 0, 2)]  # heights first
+                cand = [(k, ax) for k in ks for ax in ((1,) if tr.sliding[j, k] else (1, 0, 2))]  # heights first
                 M = np.array([J[3 * k + ax] for k, ax in cand])
                 _, R, piv = scipy.linalg.qr(M.T, mode="economic", pivoting=True)
                 d = np.abs(np.diag(R))
                 rank = int(np.sum(d > 1e-8 * max(d.max(), 1e-300)))
-                chosen[ks] = sorted(cand[i] for i in piv[:rank])
-            for k, ax in chosen[ks]:
+                chosen[key] = sorted(cand[i] for i in piv[:rank])
+            for k, ax in chosen[key]:
                 out[3 * k + ax, j] = True
         return out
 

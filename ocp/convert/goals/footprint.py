@@ -10,7 +10,8 @@ FOOTPRINT_UNIT_M = 0.01   # drift is penalised per (cm)²
 
 class Footprint(Goal):
     """∫ Σ_in-contact ‖p − footprint‖² / (1 cm)² ds: drift of the contact
-    points in contact from their footprints.  Beside the hard footprint rows
+    points in contact from their footprints (of a sliding one, its height
+    only).  Beside the hard footprint rows
     (one point per span) it keeps a foot still in between; alone it is what
     the paper's unconstrained BFGS can hold footprints with."""
     name = "footprint"
@@ -20,11 +21,9 @@ class Footprint(Goal):
         nc = pt.counts.nc
         if not nc:
             return ca.SX(0), 1.0
-        target, on, cp = pt.footprint_target, pt.in_contact, pt.contact_positions
-        drift = sum(on[k] * ca.sumsqr(cp[3 * k:3 * k + 3] - target[3 * k:3 * k + 3]) for k in range(nc))
+        # the held mask is 0 or 1, so Σ held·d² = ‖held·d‖²
+        drift = ca.sumsqr(pt.footprint_held * (pt.contact_positions - pt.footprint_target))
         return drift, FOOTPRINT_UNIT_M ** 2
 
     def rows_parts(self, pt):
-        # in_contact is 0 or 1, so on·‖d‖² = ‖on·d‖²
-        on = ca.vec(ca.repmat(pt.in_contact.T, 3, 1))
-        return on * (pt.contact_positions - pt.footprint_target), FOOTPRINT_UNIT_M ** 2
+        return pt.footprint_held * (pt.contact_positions - pt.footprint_target), FOOTPRINT_UNIT_M ** 2

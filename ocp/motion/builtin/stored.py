@@ -31,7 +31,7 @@ def save_motion(motion: BuiltinMotion, model: Model, path: Path, *,
            "coordinates": list(motion.coordinates), "times": motion.times.tolist(),
            "q": motion.q.tolist(), "balance_over": motion.balance_over,
            "contacts": [{"point": c.point, "start": c.start, "end": c.end,
-                         "footprint": list(c.footprint)} for c in motion.contacts]}
+                         "footprint": list(c.footprint), "slides": c.slides} for c in motion.contacts]}
     atomic_write_text(path, json.dumps(doc) + "\n")
 
 
@@ -44,5 +44,6 @@ def load_stored(name: str, model: Model) -> BuiltinMotion | None:
         return None
     return BuiltinMotion(doc["name"], doc["description"], tuple(doc["coordinates"]),
                          np.asarray(doc["times"], float), np.asarray(doc["q"], float),
-                         tuple(ContactPhase(c["point"], c["start"], c["end"], tuple(c["footprint"]))
+                         tuple(ContactPhase(c["point"], c["start"], c["end"], tuple(c["footprint"]),
+                                            bool(c.get("slides", False)))
                                for c in doc["contacts"]), doc.get("balance_over"))

@@ -18,7 +18,13 @@ when that is faster than ``speed_m_s``, and "still" is measured against it.
 
 A contact point is *on the ground* at a frame when it is low and still:
 height above the floor below ``height_m`` (2 cm) and speed below
-``speed_m_s`` (0.15 m/s).  Runs shorter than ``min_duration_s`` (50 ms) are
+``speed_m_s`` (0.15 m/s), and not higher than ``height_m`` above the lowest
+contact point of its own limb (the points under one child of the root body:
+a foot) — a foot standing on its edge or its toe has its other points in
+the air, however near the floor they are (the Bandai kick's support foot
+rolls onto its lateral edge, 2.9 cm into the floor with its medial side
+1.6 cm above it: both "on the ground", the foot had to be rolled flat,
+43° of subtalar angle).  Runs shorter than ``min_duration_s`` (50 ms) are
 dropped and gaps shorter than that between two runs are bridged, so marker
 noise does not chatter.  A frame where no point is at rest but some are
 near the floor is not a flight: a support foot pivoting on its ball in a kick
@@ -45,7 +51,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import MotionError
-from ..model.types import Model
+from ..model.types import GROUND, Model
 from ..physics.skeleton import Skeleton
 
 #: still samples more than this above the lowest still sample do not measure
@@ -134,6 +140,21 @@ def contact_point_tracks(model: Model, times: np.ndarray, q: np.ndarray) -> tupl
     fn = ca.Function("cp", [sk.q], [pos]).map(len(times))
     out = np.asarray(fn(np.asarray(q, float).T)).T.reshape(len(times), len(names), 3)
     return names, out
+
+
+def limbs(model: Model, names) -> np.ndarray:
+    """Each contact point's limb (an index): the child of the root body
+    its body hangs from (the root body itself for a point on the root)."""
+    parent = {j.child.body: j.parent.body for j in model.joints}
+    by = {c.name: c.body for c in model.contact_points}
+    keys = []
+    for n in names:
+        body = by[n]
+        while parent.get(body) not in (None, GROUND) and parent.get(parent[body]) not in (None, GROUND):
+            body = parent[body]
+        keys.append(body)
+    order = list(dict.fromkeys(keys))
+    return np.array([order.index(k) for k in keys], int)
 
 
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
@@ -238,7 +259,12 @@ def detect_contact_phases(model: Model, times, q, settings: ContactDetection | N
     out: list[DetectedPhase] = []
     dt = float(np.median(np.diff(t)))
     min_frames = max(1, int(round(st.min_duration_s / dt)))
-    low = pos[:, :, 1] - fit.floor_m < st.height_m
+    height = pos[:, :, 1]
+    limb = limbs(model, names)
+    lowest = np.empty_like(height)
+    for g in np.unique(limb):
+        lowest[:, limb == g] = height[:, limb == g].min(axis=1, keepdims=True)
+    low = (height - fit.floor_m < st.height_m) & (height - lowest < st.height_m)
     on_all = low & (speed < st.speed_m_s)
     # A frame with no point at rest but points near the floor is no flight.
     on_all |= ~on_all.any(axis=1, keepdims=True) & low & (speed < PIVOT_SPEED_FACTOR * st.speed_m_s)

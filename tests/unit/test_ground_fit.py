@@ -71,3 +71,30 @@ def test_a_treadmill_walk_is_seen_from_the_belt(walk):
     assert len(detect_contact_phases(model, t, g.q)) == len(detect_contact_phases(model, t, q))
     back = to_lab(model, t, g.q, g.belt, float(t[0]))
     assert np.allclose(back[:, tx], on_belt[:, tx], atol=1e-9)
+
+
+def test_a_foot_on_its_edge_has_its_other_side_in_the_air(walk):
+    """The right foot rolled 25° (subtalar) through the walk stands on one
+    edge: the points of that foot more than 2 cm above its lowest point are
+    not on the ground, though within 2 cm of the floor; the left foot's
+    phases are unchanged."""
+    from ocp.motion.contacts import limbs
+
+    model, t, q, names = walk
+    rolled = _shift(q, names, "subtalar_angle_r", np.radians(25.0))
+    pnames, pos = contact_point_tracks(model, t, rolled)
+    fit = fit_ground(model, t, rolled)
+    h = pos[:, :, 1] - fit.floor_m
+    right = limbs(model, pnames) == limbs(model, pnames)[pnames.index("heel_medial_r")]
+    lowest = h[:, right].min(axis=1, keepdims=True)
+    raised = (h < 0.02) & (h - lowest > 0.025) & right          # near the floor, well above its edge
+    assert raised.sum() >= 10                                    # the case arises
+    phases = detect_contact_phases(model, t, rolled)
+    inside = np.zeros_like(raised)
+    for p in phases:
+        inside[(t >= p.t_start) & (t <= p.t_end), pnames.index(p.point)] = True
+    assert not (inside & raised).any()
+    assert any(p.point.endswith("_r") for p in phases)          # the edge itself stands
+    left = [(p.point, p.t_start, p.t_end) for p in phases if p.point.endswith("_l")]
+    assert left == [(p.point, p.t_start, p.t_end) for p in detect_contact_phases(model, t, q)
+                    if p.point.endswith("_l")]

@@ -24,7 +24,8 @@ a foot) — a foot standing on its edge or its toe has its other points in
 the air, however near the floor they are (the Bandai kick's support foot
 rolls onto its lateral edge, 2.9 cm into the floor with its medial side
 1.6 cm above it: both "on the ground", the foot had to be rolled flat,
-43° of subtalar angle).  Runs shorter than ``min_duration_s`` (50 ms) are
+43° of subtalar angle) — unless that leaves the frame with no support:
+then the floor alone decides.  Runs shorter than ``min_duration_s`` (50 ms) are
 dropped and gaps shorter than that between two runs are bridged, so marker
 noise does not chatter.  A frame where no point is at rest but some are
 near the floor is not a flight: a support foot pivoting on its ball in a kick
@@ -157,6 +158,13 @@ def limbs(model: Model, names) -> np.ndarray:
     return np.array([order.index(k) for k in keys], int)
 
 
+def _on_ground(low: np.ndarray, speed: np.ndarray, speed_m_s: float) -> np.ndarray:
+    """(frames, points): low and at rest; at a frame with no point at rest,
+    low and slower than PIVOT_SPEED_FACTOR × ``speed_m_s`` — no flight."""
+    on = low & (speed < speed_m_s)
+    return on | (~on.any(axis=1, keepdims=True) & low & (speed < PIVOT_SPEED_FACTOR * speed_m_s))
+
+
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
     runs, start = [], None
     for i, m in enumerate(mask):
@@ -264,10 +272,13 @@ def detect_contact_phases(model: Model, times, q, settings: ContactDetection | N
     lowest = np.empty_like(height)
     for g in np.unique(limb):
         lowest[:, limb == g] = height[:, limb == g].min(axis=1, keepdims=True)
-    low = (height - fit.floor_m < st.height_m) & (height - lowest < st.height_m)
-    on_all = low & (speed < st.speed_m_s)
-    # A frame with no point at rest but points near the floor is no flight.
-    on_all |= ~on_all.any(axis=1, keepdims=True) & low & (speed < PIVOT_SPEED_FACTOR * st.speed_m_s)
+    near_floor = height - fit.floor_m < st.height_m
+    on_all = _on_ground(near_floor & (height - lowest < st.height_m), speed, st.speed_m_s)
+    # Where that leaves no support, the foot's lowest point is the capture's
+    # artefact (the Bandai pivot's toe tip 3.2 cm into the floor, sweeping at
+    # 0.6–0.9 m/s, its first metatarsal still): the floor alone decides.
+    bare = ~on_all.any(axis=1)
+    on_all[bare] = _on_ground(near_floor, speed, st.speed_m_s)[bare]
     for k, name in enumerate(names):
         on = on_all[:, k]
         merged: list[list[int]] = []

@@ -23,6 +23,8 @@ from pathlib import Path
 
 from ..analysis.task import task_metrics
 from ..config import dump_yaml
+from ..convert.goals.presets import goals_of
+from ..convert.held import METHOD as HELD_METHOD
 from ..convert.problem import ConversionProblem
 from ..convert.solution import Solution
 from ..io import atomic_write_text
@@ -107,6 +109,18 @@ def run_metrics(sol: Solution, model, *, effector: str | None = None) -> dict:
     return _nulls(metrics)
 
 
+def options_text(options, solver: str) -> str:
+    """options.yaml: the resolved options, after comments that say what they
+    came to — the goals as solved (``goals:`` overrides ``weights:``) and,
+    when no NLP solver ran, that ``solver:`` went unused."""
+    goals = ", ".join(f"{g.name} {g.weight:g}" for g in goals_of(options))
+    head = [f"# goals as solved (name, weight; 'goals:' overrides 'weights:'): {goals}"]
+    if solver == HELD_METHOD:
+        head.append("# solved by each point's bounded least squares (the motion held, no states): "
+                    "'solver:' was not used")
+    return "\n".join(head) + "\n" + dump_yaml(options)
+
+
 def write_record(out: Path, sol: Solution, problem: ConversionProblem, extra: dict | None = None,
                  notes=(), *, effector: str | None = None,
                  motion_header: dict[str, str] | None = None) -> RunRecord:
@@ -120,7 +134,7 @@ def write_record(out: Path, sol: Solution, problem: ConversionProblem, extra: di
                        metadata=motion_header),
              sol.save(out / "solution"),
              atomic_write_text(out / "model.json", dumps_model(problem.model)),
-             atomic_write_text(out / "options.yaml", dump_yaml(problem.options))]
+             atomic_write_text(out / "options.yaml", options_text(problem.options, sol.solver))]
     files += write_opensim_files(out, sol, problem.model)
     info = problem_info(problem, dict(extra or {}, notes=list(notes)))
     files.append(atomic_write_text(out / "problem.json", json.dumps(info, indent=1, default=list)))

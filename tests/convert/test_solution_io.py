@@ -131,6 +131,23 @@ def test_options_yaml_reloads_to_the_options_used(converted):
     assert from_dict(ConversionOptions, load_yaml(converted / "options.yaml")) == used
 
 
+def test_options_yaml_says_which_goals_were_solved_and_when_no_solver_ran(converted, tmp_path):
+    """Comments first: the goals with their weights as solved (a goals:
+    override shown at its value), and for an inverse run held by the
+    per-point least squares, that the solver options went unused."""
+    from ocp.convert.goals.presets import goals_of
+    from ocp.study.record import options_text
+    head = (converted / "options.yaml").read_text().splitlines()[0]
+    expected = ", ".join(f"{g.name} {g.weight:g}" for g in goals_of(OPTIONS))
+    assert head.startswith("# goals as solved") and head.endswith(expected)
+    assert "not used" not in (converted / "options.yaml").read_text()
+    over = ConversionOptions(goals={"effort": 0.25})
+    text = options_text(over, "least-squares")
+    assert "effort 0.25" in text.splitlines()[0] and "'solver:' was not used" in text.splitlines()[1]
+    (tmp_path / "o.yaml").write_text(text)
+    assert from_dict(ConversionOptions, load_yaml(tmp_path / "o.yaml")) == over
+
+
 def test_motion_mot_is_the_solution_trajectory_in_degrees(converted):
     sol = Solution.load(converted / "solution")
     table = read_sto(converted / "motion.mot")

@@ -134,7 +134,7 @@ def contact_phases(path, model_spec, *, skeleton=None) -> list[dict]:
 
     from ..model import load_model  # start-up
     from ..motion.contacts import detect_contact_phases  # start-up
-    from ..motion.coordinates import model_coordinates  # start-up
+    from ..motion.coordinates import independent_table, model_coordinates  # start-up
     from ..motion.read import read_motion  # start-up
     from ..motion.tables.coordinates import CoordinateTable  # start-up
 
@@ -146,7 +146,9 @@ def contact_phases(path, model_spec, *, skeleton=None) -> list[dict]:
         from ..motion.retarget import retarget  # start-up
         sized, table, _ = retarget(path, model, skeleton=skeleton)
         model = sized
-        times, q, _ = model_coordinates(table, model, allow_extra=True)
+        # Our own IK's radians, not a file's: a performer who turns round
+        # (the Bandai kick's pelvis, 3.6 turns) is not a unit mistake.
+        times, q = table.time, independent_table(model, table)
     return [{"point": d.point, "t_start": d.t_start, "t_end": d.t_end, "footprint": list(d.footprint),
              "slides": d.slides}
             for d in detect_contact_phases(model, times, q)]

@@ -7,6 +7,7 @@ from ocp.model import load_model
 from ocp.motion.builtin import make_motion
 from ocp.motion.sto import write_sto
 from ocp.motion.tables.coordinates import CoordinateTable
+from tests.conftest import shared_file
 
 
 def test_motion_info_reports_contact_phases_on_a_model(tmp_path, capsys):
@@ -31,3 +32,13 @@ def test_motion_info_reports_contact_phases_on_a_model(tmp_path, capsys):
     assert abs(right[0]["footprint"][0] - stored[0].footprint[0]) < 0.01
     assert all(abs(p["footprint"][1]) < 0.005 for p in phases)
     assert info["frames"] == len(mo.times) and np.isclose(info["rate_hz"], 100.0)
+
+
+def test_motion_info_on_a_capture_that_turns_round(capsys):
+    """The Bandai kick's performer turns round (pelvis rotation past 2π):
+    our own IK's radians are no unit mistake, and the pivot's phases slide."""
+    bvh = shared_file("data", "bandai-namco-NC", "dataset-1_kick_normal_001.bvh")
+    assert main(["motion", "info", str(bvh), "--model", "default", "--json"]) == 0
+    phases = json.loads(capsys.readouterr().out)["contact_phases"]
+    assert len(phases) > 50 and any(p["slides"] for p in phases)
+    assert not all(p["slides"] for p in phases)

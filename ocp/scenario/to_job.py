@@ -102,7 +102,8 @@ def check(loaded: Loaded, point: Point) -> Model:
     try:
         load_capture(model, motion_spec(s), detect=False)
     except OcpError as exc:
-        raise _at(loaded, key, exc) from None
+        in_contacts = m.contacts is not None and exc.source is not None and Path(exc.source) == Path(m.contacts)
+        raise _at(loaded, "motion.contacts" if in_contacts else key, exc) from None
     return model
 
 

@@ -155,3 +155,18 @@ def test_a_fatigue_series_without_the_series_module_is_refused_in_one_line(tmp_p
     rc, _, stderr = _run(capsys, "run", path, "--out", tmp_path / "out")
     assert rc == 2 and stderr.count("\n") == 1 and "changes.fatigue (line 3)" in stderr
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("motion", ["builtin: walk", "file: walk.mot"])
+def test_a_mistake_in_the_contacts_file_is_named_at_motion_contacts(tmp_path, capsys, motion):
+    from ocp.model import load_model
+    model = load_model("default")
+    _mot(tmp_path / "walk.mot", model.independent_coordinates)
+    (tmp_path / "c.yaml").write_text("contact_phases:\n  - {point: toe_tip_r, t_start: 0, t_end: 0.5, "
+                                     "slides: yes}\n")
+    path = tmp_path / "s.yaml"
+    path.write_text(f"model: default\nmotion:\n  {motion}\n  contacts: c.yaml\n")
+    rc, _, stderr = _run(capsys, "validate", path)
+    assert rc == 2 and stderr.count("\n") == 1, stderr
+    assert stderr.startswith(f"ocp: error: {path}: motion.contacts (line 4): {tmp_path / 'c.yaml'}"), stderr
+    assert "contact_phases[0].slides (line 2): expected true or false, got 'yes'" in stderr

@@ -20,6 +20,7 @@ from ocp.model import load_model
 from ocp.motion.builtin import make_motion
 from ocp.motion.contact_file import read_contact_file
 from ocp.motion.contacts import ContactDetection, contact_point_tracks, detect_contact_phases
+from ocp.study.record import problem_info
 from tests.analytic.test_nlp_derivatives import small_problem
 
 SKATE_M_S = 0.12     # below detection's 0.15 m/s: still "on the ground", yet travelling
@@ -99,6 +100,9 @@ def test_a_sliding_points_footprint_rows_are_its_height():
     np.testing.assert_array_equal(a[:3 * k], b[:3 * k]) if k else np.testing.assert_array_equal(a[3:], b[3:])
     free = small_problem("free", "paper", toe_slides=True)
     assert not free.sliding.any()
+    # and problem.json says what was solved
+    assert [c["slides"] for c in problem_info(free.problem)["contacts"]] == [False, False]
+    assert [c["slides"] for c in problem_info(slid.problem)["contacts"]] == [False, True]
 
 
 def test_the_flag_travels_through_contact_files(tmp_path):

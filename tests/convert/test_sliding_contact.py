@@ -16,23 +16,13 @@ from ocp.convert.constraints.footprints import Footprints
 from ocp.convert.goals.footprint import FOOTPRINT_UNIT_M, Footprint
 from ocp.convert.options import ContactOptions
 from ocp.errors import ScenarioError
-from ocp.model import load_model
-from ocp.motion.builtin import make_motion
 from ocp.motion.contact_file import read_contact_file
 from ocp.motion.contacts import ContactDetection, contact_point_tracks, detect_contact_phases
 from ocp.study.record import problem_info
 from tests.analytic.test_nlp_derivatives import small_problem
+from tests.unit.test_ground_fit import walk  # noqa: F401,F811  (the fixture: the built-in walk on default)
 
 SKATE_M_S = 0.12     # below detection's 0.15 m/s: still "on the ground", yet travelling
-
-
-@pytest.fixture(scope="module")
-def walk():
-    model = load_model("default")
-    mo = make_motion("walk", model)
-    names = list(model.independent_coordinates)
-    q = np.column_stack([mo.q[:, list(mo.coordinates).index(n)] for n in names])
-    return model, np.asarray(mo.times, float), q, names
 
 
 def _travel(model, t, q, ph):

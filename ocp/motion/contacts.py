@@ -39,7 +39,7 @@ ground from that footprint *slides*: a pivoting or skating foot.  The
 conversion then holds only its height on the ground, not where on the
 ground it is (its forces stay inside the friction cone); held at one
 footprint, the Bandai kick's pivoting support foot cost 27° of pelvis
-rotation (docs/contacts.md).
+rotation (docs/real_captures.md, item 5).
 
 Phases can also be given explicitly (scenario files, built-in motions); the
 conversion treats both alike.

@@ -230,6 +230,11 @@ class ContactOptions:
         if not 0.0 < self.detection_slide_m <= 10.0:
             raise ValueError("detection_slide_m must be between 0 and 10 m")
 
+    def slides(self, phase) -> bool:
+        """Whether ``phase`` slides as solved: free footprints are variables
+        held still, so nothing slides there."""
+        return phase.slides and self.footprints != "free"
+
     def for_detected(self) -> "ContactOptions":
         """These options for phases detected in a capture."""
         return replace(self, footprints=self.detected_footprints)

@@ -130,17 +130,15 @@ class BSplineCollocation:
         self.active = np.zeros((self.N, nc), bool)
         self.footprint = np.zeros((self.N, nc, 3))
         self.phase_of = -np.ones((self.N, nc), int)
-        #: in contact and sliding: height held, not where on the ground.  Free
-        #: footprints are variables held still, so nothing slides there.
+        #: in contact and sliding: height held, not where on the ground
         self.sliding = np.zeros((self.N, nc), bool)
-        free = problem.options.contact.footprints == "free"
         for p, ph in enumerate(problem.contacts):
             k = self.contact_points.index(ph.point)
             on = (self.s >= ph.start) & (self.s <= ph.end)
             self.active[on, k] = True
             self.footprint[on, k] = ph.footprint
             self.phase_of[on, k] = p
-            self.sliding[on, k] = ph.slides and not free
+            self.sliding[on, k] = problem.options.contact.slides(ph)
 
     def _refit_capture(self) -> np.ndarray:
         cap = self.problem.capture

@@ -80,8 +80,7 @@ def problem_info(problem: ConversionProblem, extra: dict | None = None) -> dict:
         "name": problem.name,
         "coordinates": list(problem.model.independent_coordinates),
         "contacts": [{"point": c.point, "start": c.start, "end": c.end, "footprint": list(c.footprint),
-                      # as solved: free footprints hold every point still
-                      "slides": c.slides and problem.options.contact.footprints != "free"}
+                      "slides": problem.options.contact.slides(c)}
                      for c in problem.contacts],
         "springs": [s.__dict__ for s in problem.springs],
         "gravity": list(problem.gravity_vector),

@@ -164,9 +164,10 @@ class ContactOptions:
     per span plus the footprint penalty), "free" (they may move but stay still
     while in contact), or "penalty" (only the penalty — what the paper's BFGS
     can do, so the two methods can be compared on one objective).  These
-    hold given phases (built-in motions, ``--contacts`` files);
-    ``detected_footprints`` holds the phases detected in a captured file,
-    "penalty" by default: each point's footprint is where it is at the
+    hold a built-in motion's own phases; ``detected_footprints`` holds the
+    phases of a captured file — detected, or given in a ``--contacts`` file
+    (whose footprints, where it gives them, are the targets) — "penalty" by
+    default: each point's footprint is where it is at the
     middle of its own phase, so the footprints of one rigid foot come from
     different frames and a support foot pivots or slides on real captures —
     pinned, they contradict each other (the Bandai kick went into IPOPT's

@@ -12,7 +12,11 @@ given back::
 Times are the motion file's own (seconds).  ``point`` is one of the model's
 contact points.  Without ``footprint`` (ground coordinates, metres) the
 phase's footprint is where the point is at the middle frame of the phase, as
-detection does; with it, the conversion holds the point there.  With
+detection does; with it, that is the point's footprint.  A file's phases are
+held like detected ones (``contact.detected_footprints``: the footprint
+penalty by default, ``fixed`` pins them), since footprints taken from
+mid-phase frames of a real capture contradict each other on one rigid foot
+(:class:`ocp.convert.options.ContactOptions`).  With
 ``slides: true`` only the point's height is held on the ground, not where on
 it (a pivoting or skating foot; :mod:`ocp.motion.contacts`).
 """

@@ -58,7 +58,9 @@ class Capture:
     builtin: bool = False
     files: tuple[str, ...] = field(default=())     # the input files it came from
     ground: GroundedMotion | None = None          # how a file's capture was put on the ground
-    detected: bool = False                        # its phases were detected (not given)
+    # Its phases come from a capture file: detected, or a contact file's
+    # (held by contact.detected_footprints), not a built-in motion's own.
+    captured_phases: bool = False
     window: CaptureWindow | None = None           # the part of the capture it is (capture_window)
 
     @property
@@ -145,8 +147,7 @@ def load_capture(model: Model, spec: MotionSpec, *, detect: bool = True,
         q = ground.q
         notes.extend(ground.notes())
     if spec.contacts is not None:
-        detected = contact_phases_from_file(spec.contacts, model, times, q)
-        phases = phases_from_detected(detected, t0, duration)
+        phases = phases_from_detected(contact_phases_from_file(spec.contacts, model, times, q), t0, duration)
         notes.append(f"{len(phases)} contact phases from {spec.contacts}")
         files += (str(spec.contacts),)
     elif builtin:
@@ -167,4 +168,5 @@ def load_capture(model: Model, spec: MotionSpec, *, detect: bool = True,
         window = whole.narrowed(t0, float(times[-1]),
                                 shift_m=ground.shift_m if ground is not None else 0.0,
                                 belt=ground.belt if ground is not None else None)
-    return Capture(times, q, phases, tuple(notes), label, builtin, files, ground, detected, window)
+    captured_phases = detected or (spec.contacts is not None and bool(phases))
+    return Capture(times, q, phases, tuple(notes), label, builtin, files, ground, captured_phases, window)

@@ -86,7 +86,7 @@ def convert_problem(job: ConvertJob) -> tuple[ChangedBody, Capture, ConversionPr
     """The changed body, its capture and the checked conversion problem of
     ``job`` (everything a solve needs; nothing is solved or written)."""
     changed, cap = changed_capture(job)
-    options = replace(job.options, contact=job.options.contact.for_detected()) if cap.detected else job.options
+    options = replace(job.options, contact=job.options.contact.for_detected()) if cap.captured_phases else job.options
     if options.weights.ends is None:
         ends = WINDOW_ENDS if cap.window is not None and cap.window.cut_from_clip() else 0.0
         options = replace(options, weights=replace(options.weights, ends=ends))

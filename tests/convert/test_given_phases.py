@@ -17,6 +17,7 @@ from ocp.study.jobs import ConvertJob
 from ocp.study.run import convert_problem
 from tests.unit.test_ground_fit import walk  # noqa: F401,F811  (the fixture: the built-in walk on default)
 
+
 @pytest.fixture
 def files(tmp_path, walk):
     """The walk as a file, and a contact file of two of its detected phases:

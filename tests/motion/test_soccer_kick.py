@@ -66,7 +66,7 @@ def test_the_soccer_kick_is_a_stored_builtin(model, kicks, name):
     # footprints where the points are at each phase's middle: about the plane, never far
     assert all(-0.02 < c.footprint[1] < LIFT_TOL_M for c in mo.contacts)
     capture = load_capture(model, MotionSpec(name))
-    assert capture.builtin and not capture.detected and len(capture.phases) == len(mo.contacts)
+    assert capture.builtin and not capture.captured_phases and len(capture.phases) == len(mo.contacts)
 
 
 def test_the_baseline_keeps_its_feet_on_their_footprints(model, kicks):

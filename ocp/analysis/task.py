@@ -43,12 +43,12 @@ def _point(model: Model, name: str):
     return None
 
 
-def default_effector(model: Model, sol) -> str | None:
+def default_effector(model: Model, sol, sk: Skeleton | None = None) -> str | None:
     """The model's contact point that rises highest in the captured motion
     (the kicking toe of a kick); None without contact points."""
     if not sol.foot_points:
         return None
-    pos = _positions(model, sol, list(sol.foot_points), sol.q_capture)
+    pos = _positions(sk or Skeleton(model), sol, list(sol.foot_points), sol.q_capture)
     heights = [float(np.max(p[:, 1])) for p in pos]
     return sol.foot_points[int(np.argmax(heights))]
 
@@ -58,11 +58,9 @@ def _q_of_model(model: Model, sol, q: np.ndarray) -> np.ndarray:
     return np.column_stack([q[:, order.index(c)] for c in model.independent_coordinates])
 
 
-def _positions(model: Model, sol, names, q, qd=None):
-    sk = Skeleton(model)
-    nq = len(model.independent_coordinates)
-    qs = ca.SX.sym("q", nq)
-    qds = ca.SX.sym("qd", nq)
+def _positions(sk: Skeleton, sol, names, q, qd=None):
+    model = sk.model
+    qs, qds = sk.q, sk.qd
     poses = sk.body_poses(qs)
     outs = []
     for name in names:
@@ -104,13 +102,14 @@ def _swing_middle(sol, model: Model, effector_body: str) -> np.ndarray | None:
     return mid if mid.size else run
 
 
-def effector_block(model: Model, sol, effector: str | None) -> dict:
+def effector_block(model: Model, sol, effector: str | None, sk: Skeleton | None = None) -> dict:
+    sk = sk or Skeleton(model)
     out = dict.fromkeys(KEYS[:4])
-    name = effector or default_effector(model, sol)
+    name = effector or default_effector(model, sol, sk)
     if name is None or _point(model, name) is None or not len(sol.t):
         out["effector"] = name
         return out
-    pos, vel = _positions(model, sol, [name], sol.q, sol.qd)
+    pos, vel = _positions(sk, sol, [name], sol.q, sol.qd)
     height = pos[:, 1] - sol.ground_height
     out.update(effector=name, effector_peak_height_m=float(np.max(height)),
                effector_peak_speed_m_s=float(np.max(np.linalg.norm(vel, axis=1))))
@@ -120,11 +119,11 @@ def effector_block(model: Model, sol, effector: str | None) -> dict:
     return out
 
 
-def torso_sway_deg(model: Model, sol, trunk: str = "torso") -> float | None:
+def torso_sway_deg(model: Model, sol, trunk: str = "torso", sk: Skeleton | None = None) -> float | None:
     if trunk not in {b.name for b in model.bodies} or not len(sol.t):
         return None
-    sk = Skeleton(model)
-    qs = ca.SX.sym("q", len(model.independent_coordinates))
+    sk = sk or Skeleton(model)
+    qs = sk.q
     R, _ = sk.body_poses(qs)[trunk]
     fn = ca.Function("trunk_up", [qs], [R[1, 1]]).map(len(sol.t))
     cos = np.clip(np.asarray(fn(_q_of_model(model, sol, sol.q).T)).ravel(), -1.0, 1.0)
@@ -194,7 +193,8 @@ def gait_block(model: Model, sol) -> dict:
 def task_metrics(model: Model, sol, *, effector: str | None = None, trunk: str = "torso") -> dict:
     """The ``task`` block (module docstring); ``model`` is the body that
     performed ``sol`` (the changed body)."""
-    out = effector_block(model, sol, effector)
-    out["torso_sway_deg"] = torso_sway_deg(model, sol, trunk)
+    sk = Skeleton(model)          # one set of pose expressions for all of them
+    out = effector_block(model, sol, effector, sk)
+    out["torso_sway_deg"] = torso_sway_deg(model, sol, trunk, sk)
     out.update(gait_block(model, sol))
     return out

@@ -21,6 +21,7 @@ import os
 import casadi as ca
 import numpy as np
 
+from ..numerics.buffered import BufferedMap
 from ..numerics.compiled import compile_function
 from .goals import End
 from .states.quadrature import Quadrature
@@ -103,10 +104,19 @@ def compiled_block(tr, fn: ca.Function) -> ca.Function:
 def map_points(tr, fn: ca.Function) -> ca.Function:
     """Map a point function over the points, on the worker threads (the
     expensive derivative blocks are independent per point)."""
-    fn = compiled_block(tr, fn)
-    if THREADS > 1 and tr.N >= 2 * THREADS:
-        return fn.map(tr.N, "thread", THREADS)
-    return fn.map(tr.N)
+    return _mapped(compiled_block(tr, fn), tr.N)
+
+
+def buffered_points(tr, fn: ca.Function) -> BufferedMap:
+    """A point function over the points as a callable of NumPy arrays
+    (:class:`~ocp.numerics.buffered.BufferedMap`), on the worker threads."""
+    return BufferedMap(compiled_block(tr, fn), tr.N, _mapped)
+
+
+def _mapped(fn: ca.Function, n: int) -> ca.Function:
+    if THREADS > 1 and n >= 2 * THREADS:
+        return fn.map(n, "thread", THREADS)
+    return fn.map(n)
 
 
 def end_values(tr, parts) -> End:

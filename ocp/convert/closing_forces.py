@@ -23,9 +23,8 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from ..numerics.buffered import Buffered
 from .active_set import WarmBoundedLeastSquares
-from .assembly import map_points
+from .assembly import buffered_points
 
 #: Ridge (in the least squares' units: J's weight × duration factor) on the
 #: forces no goal regularises; see ClosingForces.
@@ -103,8 +102,7 @@ class ClosingForces:
         #: (r0, M, c²) of one point: its objective is ‖r0 − M z‖² + Σ c²_i z_i²
         #: (+ what z does not change); rows :nq of r0 − M z are ρ.
         self.point_least_squares = ca.Function("closing_ls", [q, qd, qdd, Tf, pp], [r0, ca.densify(M), ca.densify(c2)])
-        self.least_squares = map_points(tr, self.point_least_squares)
-        self._least_squares = Buffered(self.least_squares)
+        self._least_squares = buffered_points(tr, self.point_least_squares)
         lo_u = [act.min_control for act in tr.model.actuators]
         hi_u = [act.max_control for act in tr.model.actuators]
         self.lower = np.concatenate([np.zeros(c.nm), lo_u, np.zeros(4 * c.nc)])
@@ -150,8 +148,18 @@ class ClosingForces:
     def solve(self, Q, Qd, Qdd, PP, Tf: float, warm: WarmBoundedLeastSquares | None = None) -> np.ndarray:
         """Z* (nz × N) of the motion (Q, Q̇, Q̈) with point parameters PP;
         ``warm`` reuses (and updates) its active set, else BVLS at every point."""
+        return self._solve(self.stacked(Q, Qd, Qdd, PP, Tf), warm)
+
+    def closing_point(self, C, Tf: float, Q, Qd, Qdd, PP) -> tuple[np.ndarray, np.ndarray]:
+        """(the NLP point, Z*) of the motion with coefficients C: :meth:`solve`
+        then :meth:`nlp_point`, its least squares built once."""
+        ls = self.stacked(Q, Qd, Qdd, PP, Tf)
+        Z = self._solve(ls, None)
+        return self._point(C, Tf, Z, ls), Z
+
+    def _solve(self, ls, warm) -> np.ndarray:
         solver = warm or self.active_set()
-        Z = solver.solve(*self.stacked(Q, Qd, Qdd, PP, Tf), warm=warm is not None).T
+        Z = solver.solve(*ls, warm=warm is not None).T
         self.last_stats = solver.stats          # how the points' active sets were found
         return Z
 
@@ -162,9 +170,12 @@ class ClosingForces:
 
     def nlp_point(self, C, Tf: float, Z, Q, Qd, Qdd, PP) -> np.ndarray:
         """(C, Tf, Z) as an NLP point, τ_ext what the forces leave over."""
+        return self._point(C, Tf, Z, self.stacked(Q, Qd, Qdd, PP, Tf))
+
+    def _point(self, C, Tf: float, Z, ls) -> np.ndarray:
         tr = self.tr
         nq = tr.layout_counts.nq
-        r0, M, _ = self.stacked(Q, Qd, Qdd, PP, Tf)
+        r0, M, _ = ls
         e = (r0[:, :nq] - np.einsum("nrk,kn->nr", M[:, :nq, :], Z)).T
         return tr.layout.join({"C": C, "T": Tf, "a": Z[:self.nm], "u": Z[self.nm:self.nm + self.na],
                                "e": e, "lam": self.contact_forces(Z), "fp": tr.captured_footprints})
@@ -176,8 +187,7 @@ class ClosingForces:
         C = tr.capture_coefficients
         Q, Qd, Qdd = tr.motion_samples(C, 1.0)
         PP = tr.point_parameter_values(tr.parameters(scale, ext))
-        Z = self.solve(Q, Qd, Qdd, PP, 1.0)
-        return self.nlp_point(C, 1.0, Z, Q, Qd, Qdd, PP)
+        return self.closing_point(C, 1.0, Q, Qd, Qdd, PP)[0]
 
     def kkt_multipliers(self, x: np.ndarray, p: np.ndarray):
         """Multipliers consistent with the point ``x`` of closing forces, as

@@ -26,8 +26,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..numerics.buffered import Buffered
-from .assembly import map_points, objective_density, terminal_expr
+from .assembly import buffered_points, objective_density, terminal_expr
 from .closing_forces import RIDGE, ClosingForces
 
 
@@ -56,9 +55,9 @@ class ReducedObjective:
         self.n = self.n_coef * self.nq + (1 if self.free_duration else 0)
         self.B = [tr.basis.matrix(tr.s, d) for d in (0, 1, 2)]      # N × n_coef each
         self.w = np.asarray(tr.w, float)
-        self._point = Buffered(map_points(tr, self._point_function()))
+        self._point = buffered_points(tr, self._point_function())
         motion_rows = self._motion_rows_function()
-        self._motion_rows = None if motion_rows is None else Buffered(map_points(tr, motion_rows))
+        self._motion_rows = None if motion_rows is None else buffered_points(tr, motion_rows)
         Tf = ca.MX.sym("Tf")
         C = ca.MX.sym("C", tr.basis.n_coefficients, tr.layout_counts.nq)
         end = terminal_expr(tr, {"T": Tf, "C": C}, goals)

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..numerics.buffered import Buffered
 from .solution import Solution
 
 
@@ -11,7 +12,9 @@ def build_solution(tr, x: np.ndarray, p: np.ndarray, **meta) -> Solution:
     holds J in SI units (``J``: ∫ ‖τ_ext‖² dt), J scaled as the NLP has it,
     the NLP's objective (``total``), and each goal's unweighted value by
     its name."""
-    v = {k: np.asarray(val) for k, val in tr.evaluation["report"](x=x, p=p).items()}
+    report = tr.evaluation["report"]
+    # Straight into NumPy: DM → array element by element costs more than the evaluation.
+    v = dict(zip(report.name_out(), (o.copy() for o in Buffered(report)(x, p))))
     parts = tr.layout.split(x)
     N, nc = tr.N, tr.layout_counts.nc
     T = float(v["T"].squeeze())

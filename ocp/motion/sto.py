@@ -293,8 +293,9 @@ def format_sto(table: CoordinateTable, *, in_degrees: bool | None = None,
         "endheader",
         "\t".join(("time",) + table.labels),
     ]
-    body = ["\t".join([_fmt(t)] + [_fmt(v) for v in row])
-            for t, row in zip(table.time.tolist(), data.tolist())]
+    # repr of a finite float is _fmt's text; mapped straight it takes a third of the time.
+    fmt = repr if np.isfinite(data).all() and np.isfinite(table.time).all() else _fmt
+    body = ["\t".join(map(fmt, [t] + row)) for t, row in zip(table.time.tolist(), data.tolist())]
     return "\n".join(header + body) + "\n"
 
 

@@ -144,6 +144,17 @@ class Skeleton:
 
     def body_poses(self, q) -> dict[str, Frame]:
         """Every body frame in ground, ``{name: (R_GB, p_GB)}``, ground included."""
+        if q is self.q:
+            return dict(self._own_poses)
+        return self._poses(q)
+
+    @cached_property
+    def _own_poses(self) -> dict[str, Frame]:
+        # Of the skeleton's own q, which several expressions of one point
+        # (paths, contacts, task metrics) build on: built once (~0.08 s).
+        return self._poses(self.q)
+
+    def _poses(self, q) -> dict[str, Frame]:
         values = self.coordinate_values(q)
         poses: dict[str, Frame] = {GROUND: identity_frame()}
         for joint in self.model.joints:

@@ -139,10 +139,27 @@ def load_yaml(path: str | Path) -> Any:
     return {} if data is None else data
 
 
+def shown(value) -> str:
+    """``value`` as YAML spells it, for messages: null, true, .inf, text in
+    quotes, lists and mappings in flow style (a user reads their own file's
+    words, not Python's None or True)."""
+    if value is None:
+        return "null"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float) and not math.isfinite(value):
+        return ".nan" if math.isnan(value) else (".inf" if value > 0 else "-.inf")
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(shown(v) for v in value) + "]"
+    if isinstance(value, Mapping):
+        return "{" + ", ".join(f"{k}: {shown(v)}" for k, v in value.items()) + "}"
+    return repr(value)
+
+
 def _describe(tp) -> str:
     origin = get_origin(tp)
     if origin is Literal:
-        return "one of " + ", ".join(repr(a) for a in get_args(tp))
+        return "one of " + ", ".join(shown(a) for a in get_args(tp))
     if origin in (tuple, list):
         return "a list"
     if origin in (types.UnionType, typing.Union):
@@ -178,10 +195,10 @@ def _convert(value, tp, path: str, lines: Mapping, source):
                 return _convert(value, arg, path, lines, source)
             except ScenarioError as exc:
                 errors.append(exc)
-        fail(f"expected {_describe(tp)}, got {value!r}")
+        fail(f"expected {_describe(tp)}, got {shown(value)}")
     if origin is Literal:
         if value not in get_args(tp):
-            fail(f"expected {_describe(tp)}, got {value!r}{did_you_mean(value, get_args(tp))}")
+            fail(f"expected {_describe(tp)}, got {shown(value)}{did_you_mean(value, get_args(tp))}")
         return value
     if dataclasses.is_dataclass(tp):
         if not isinstance(value, Mapping):
@@ -190,7 +207,7 @@ def _convert(value, tp, path: str, lines: Mapping, source):
     if origin is tuple:
         args = get_args(tp)
         if not isinstance(value, (list, tuple)):
-            fail(f"expected a list, got {value!r}")
+            fail(f"expected a list, got {shown(value)}")
         if len(args) == 2 and args[1] is Ellipsis:
             return tuple(_convert(v, args[0], f"{path}[{i}]", lines, source) for i, v in enumerate(value))
         if len(value) != len(args):
@@ -198,7 +215,7 @@ def _convert(value, tp, path: str, lines: Mapping, source):
         return tuple(_convert(v, a, f"{path}[{i}]", lines, source) for i, (v, a) in enumerate(zip(value, args)))
     if origin is dict or tp is dict:
         if not isinstance(value, Mapping):
-            fail(f"expected a mapping, got {value!r}")
+            fail(f"expected a mapping, got {shown(value)}")
         kt, vt = get_args(tp) or (str, Any)
         return {_convert(k, kt, f"{path}.{k}", lines, source): _convert(v, vt, f"{path}.{k}", lines, source)
                 for k, v in value.items()}
@@ -206,21 +223,21 @@ def _convert(value, tp, path: str, lines: Mapping, source):
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             if isinstance(value, str) and value.strip().lower() in ("inf", "+inf", "-inf", ".inf", "-.inf"):
                 return float(value.strip().replace(".inf", "inf"))
-            fail(f"expected a number, got {value!r}")
+            fail(f"expected a number, got {shown(value)}")
         if math.isnan(value):
-            fail("expected a number, got NaN")
+            fail("expected a number, got .nan")
         return float(value)
     if tp is int:
         if isinstance(value, bool) or not isinstance(value, int):
-            fail(f"expected an integer, got {value!r}")
+            fail(f"expected an integer, got {shown(value)}")
         return value
     if tp is bool:
         if not isinstance(value, bool):
-            fail(f"expected true or false, got {value!r}")
+            fail(f"expected true or false, got {shown(value)}")
         return value
     if tp is str:
         if not isinstance(value, str):
-            fail(f"expected text, got {value!r}")
+            fail(f"expected text, got {shown(value)}")
         return value
     return value
 

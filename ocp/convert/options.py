@@ -222,14 +222,14 @@ class ContactOptions:
         _finite(floor_tolerance_m=self.floor_tolerance_m, detection_height_m=self.detection_height_m,
                 detection_speed_m_s=self.detection_speed_m_s)
         if not 0.0 < self.floor_tolerance_m <= 2.0:
-            raise ValueError("floor_tolerance_m must be between 0 and 2 m")
+            raise ValueError("floor_tolerance_m must be more than 0 and at most 2 m")
         if not 0.0 < self.detection_height_m <= 0.2:
-            raise ValueError("detection_height_m must be between 0 and 0.2 m")
+            raise ValueError("detection_height_m must be more than 0 and at most 0.2 m")
         if not 0.0 < self.detection_speed_m_s <= 2.0:
-            raise ValueError("detection_speed_m_s must be between 0 and 2 m/s")
+            raise ValueError("detection_speed_m_s must be more than 0 and at most 2 m/s")
         _finite(detection_slide_m=self.detection_slide_m)
         if not 0.0 < self.detection_slide_m <= 10.0:
-            raise ValueError("detection_slide_m must be between 0 and 10 m")
+            raise ValueError("detection_slide_m must be more than 0 and at most 10 m")
 
     def slides(self, phase) -> bool:
         """Whether ``phase`` slides as solved: free footprints are variables

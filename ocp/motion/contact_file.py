@@ -107,3 +107,23 @@ def contact_phases_from_file(path: str | Path, model: Model, times: np.ndarray,
         out.append(DetectedPhase(e.point, float(e.t_start), float(e.t_end), footprint, bool(e.slides)))
     _check_overlaps(spec.contact_phases, path)
     return tuple(out)
+
+
+#: A given footprint this far from its point mid-phase is worth a note.
+FAR_FOOTPRINT_M = 0.05
+
+
+def far_footprints(path, phases, model: Model, times: np.ndarray, q: np.ndarray) -> list[str]:
+    """Notes on the phases whose footprint lies more than FAR_FOOTPRINT_M from
+    where the motion puts the point at the middle of the phase: the
+    conversion pulls the foot there, which is seldom what a typo meant."""
+    names, pos = contact_point_tracks(model, times, q)
+    notes = []
+    for i, ph in enumerate(phases):
+        mid = 0.5 * (max(ph.t_start, float(times[0])) + min(ph.t_end, float(times[-1])))
+        at = pos[int(np.argmin(np.abs(times - mid))), names.index(ph.point)]
+        d = float(np.linalg.norm(np.asarray(ph.footprint) - at))
+        if d > FAR_FOOTPRINT_M:
+            notes.append(f"{path}: contact_phases[{i}]: the footprint of '{ph.point}' is {d:.3g} m from "
+                         f"where the motion puts the point at {mid:.3g} s; the conversion pulls it there")
+    return notes

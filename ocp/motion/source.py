@@ -20,7 +20,7 @@ import numpy as np
 from ..errors import MotionError
 from ..model.types import Model
 from .builtin import NAMES, make_motion
-from .contact_file import contact_phases_from_file
+from .contact_file import contact_phases_from_file, far_footprints
 from .contacts import (ContactDetection, ContactPhase, DetectedPhase, GroundFit, contact_point_tracks,
                        detect_contact_phases)
 from .coordinates import model_coordinates
@@ -147,8 +147,10 @@ def load_capture(model: Model, spec: MotionSpec, *, detect: bool = True,
         q = ground.q
         notes.extend(ground.notes())
     if spec.contacts is not None:
-        phases = phases_from_detected(contact_phases_from_file(spec.contacts, model, times, q), t0, duration)
+        given = contact_phases_from_file(spec.contacts, model, times, q)
+        phases = phases_from_detected(given, t0, duration)
         notes.append(f"{len(phases)} contact phases from {spec.contacts}")
+        notes.extend(far_footprints(spec.contacts, given, model, times, q))
         files += (str(spec.contacts),)
     elif builtin:
         phases = window_phases(own, float(table.time[0]), float(table.time[-1]), t0, float(times[-1]))

@@ -65,3 +65,14 @@ def test_a_contact_file_with_no_phases_gives_none(files, tmp_path):
     opts = replace(ConversionOptions(), contact=ContactOptions(airborne=True))
     cap, problem = _held(model, MotionSpec(str(src), contacts=str(empty)), opts)
     assert not cap.captured_phases and problem.contacts == ()
+
+
+def test_a_footprint_far_from_its_point_gets_a_note(files, tmp_path):
+    model, src, given, points, moved = files
+    cap, _ = _held(model, MotionSpec(str(src), contacts=str(given)))
+    assert not [n for n in cap.notes if "pulls it there" in n]           # 1 cm: as meant
+    far = tmp_path / "far.yaml"
+    far.write_text(given.read_text().replace(f"footprint: [{moved[0]}", f"footprint: [{moved[0] + 0.2}"))
+    cap, _ = _held(model, MotionSpec(str(src), contacts=str(far)))
+    (note,) = [n for n in cap.notes if "pulls it there" in n]
+    assert f"contact_phases[0]: the footprint of '{points[0]}' is 0.21 m" in note and "\n" not in note

@@ -109,12 +109,17 @@ def run_metrics(sol: Solution, model, *, effector: str | None = None) -> dict:
     return _nulls(metrics)
 
 
-def options_text(options, solver: str) -> str:
+def options_text(options, solver: str, mode: str = "convert") -> str:
     """options.yaml: the resolved options, after comments that say what they
-    came to — the goals as solved (``goals:`` overrides ``weights:``) and,
+    came to — the goals as solved (``goals:`` overrides ``weights:``), in
+    inverse mode which of them measure the held motion alone and,
     when no NLP solver ran, that ``solver:`` went unused."""
     goals = ", ".join(f"{g.name} {g.weight:g}" for g in goals_of(options))
     head = [f"# goals as solved (name, weight; 'goals:' overrides 'weights:'): {goals}"]
+    still = [g.name for g in goals_of(options) if g.of_motion]
+    if mode == "inverse" and still:
+        head.append(f"# the motion held (inverse mode): {', '.join(still)} measure the motion alone "
+                    "and did not change the forces")
     if solver == HELD_METHOD:
         head.append("# solved by each point's bounded least squares (the motion held, no states): "
                     "'solver:' was not used")
@@ -134,7 +139,7 @@ def write_record(out: Path, sol: Solution, problem: ConversionProblem, extra: di
                        metadata=motion_header),
              sol.save(out / "solution"),
              atomic_write_text(out / "model.json", dumps_model(problem.model)),
-             atomic_write_text(out / "options.yaml", options_text(problem.options, sol.solver))]
+             atomic_write_text(out / "options.yaml", options_text(problem.options, sol.solver, sol.mode))]
     files += write_opensim_files(out, sol, problem.model)
     info = problem_info(problem, dict(extra or {}, notes=list(notes)))
     files.append(atomic_write_text(out / "problem.json", json.dumps(info, indent=1, default=list)))

@@ -146,6 +146,9 @@ def test_options_yaml_says_which_goals_were_solved_and_when_no_solver_ran(conver
     assert "effort 0.25" in text.splitlines()[0] and "'solver:' was not used" in text.splitlines()[1]
     (tmp_path / "o.yaml").write_text(text)
     assert from_dict(ConversionOptions, load_yaml(tmp_path / "o.yaml")) == over
+    held = options_text(over, "least-squares", "inverse").splitlines()[1]
+    assert held.startswith("# the motion held") and "tracking" in held and "effort" not in held
+    assert "motion held" not in options_text(over, "ipopt", "convert")
 
 
 def test_motion_mot_is_the_solution_trajectory_in_degrees(converted):

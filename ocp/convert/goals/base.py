@@ -41,6 +41,9 @@ class Goal:
     name: ClassVar[str] = ""
     #: the quantity the goal measures, for documents and reports
     meaning: ClassVar[str] = ""
+    #: it measures the motion alone (its value is a constant when the
+    #: motion is held: inverse mode)
+    of_motion: ClassVar[bool] = False
 
     def __post_init__(self):
         if not (self.weight >= 0 and self.weight < float("inf")):

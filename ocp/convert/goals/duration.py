@@ -13,6 +13,7 @@ class Duration(Goal):
     to no convergence in 1000, from round-off alone)."""
     name = "duration"
     meaning = "squared relative change of the duration"
+    of_motion = True
 
     def integrand_parts(self, pt):
         return (pt.duration_factor - 1.0) ** 2, 1.0

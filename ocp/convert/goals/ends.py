@@ -15,6 +15,7 @@ class Ends(Goal):
     poses are its first and last coefficients."""
     name = "ends"
     meaning = "squared distance of the first and last poses from the capture's"
+    of_motion = True
 
     def terminal(self, end):
         if end.poses is None:

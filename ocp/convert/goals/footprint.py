@@ -16,6 +16,7 @@ class Footprint(Goal):
     the paper's unconstrained BFGS can hold footprints with."""
     name = "footprint"
     meaning = "squared drift of the contact points in contact from their footprints, per cm²"
+    of_motion = True
 
     def integrand_parts(self, pt):
         nc = pt.counts.nc

@@ -11,6 +11,7 @@ class Tracking(Goal):
     translations (the captured pose at the same normalised time)."""
     name = "tracking"
     meaning = "squared distance of the coordinates from the capture's"
+    of_motion = True
 
     def integrand_parts(self, pt):
         return ca.sumsqr(self.rows(pt)), 1.0

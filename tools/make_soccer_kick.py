@@ -77,7 +77,12 @@ def main(argv: list[str]) -> int:
         contacts = tmp / "contacts.yaml"
         contacts.write_text(yaml.safe_dump({"contact_phases": [
             {"point": p, "t_start": float(a * t[-1]), "t_end": float(b * t[-1])} for p, a, b in phases]}))
-        _ocp("convert", "default", str(window), "--contacts", str(contacts), "-o", str(tmp / "baseline"))
+        # The stored clip was converted with the footprint weight of its day
+        # (10; a captured file's phases now default to 1: docs/real_captures.md).
+        options = tmp / "options.yaml"
+        options.write_text("weights: {footprint: 10}\n")
+        _ocp("convert", "default", str(window), "--contacts", str(contacts), "--options", str(options),
+             "-o", str(tmp / "baseline"))
         conv = read_sto(tmp / "baseline" / "motion.mot")
         tc, qc = np.asarray(conv.time), independent_table(model, conv)
         base = BuiltinMotion("soccer-kick", CAPTURED["soccer-kick"].description,

@@ -57,6 +57,10 @@ class Weights:
         points of a foot (otherwise free, which leaves the NLP singular).
     footprint: ∫ (drift of contact points in contact from their footprints
         / 1 cm)² ds, between the points where footprints are hard constraints.
+        None (the default): ``goals.footprint.MOTION_FOOTPRINT``, and
+        ``CAPTURE_FOOTPRINT`` for the phases of a captured file, whose
+        footprints (each point's own mid-phase position) a real foot never
+        meets all at once.
     duration: (T / T_capture − 1)² — keeps the duration near the captured one
         unless feasibility needs otherwise (tracking objective only).
     ends: ‖q − q_capture‖² at the motion's first and last instants (the
@@ -73,13 +77,13 @@ class Weights:
     effort: float = 1.0e-5
     actuator: float = 1.0e-3
     contact: float = 1.0e-3
-    footprint: float = 10.0
+    footprint: float | None = None
     duration: float = 1.0
     ends: float | None = None
 
     def __post_init__(self):
         for name in ("residual", "tracking", "effort", "actuator", "contact", "footprint", "duration", "ends"):
-            if name == "ends" and self.ends is None:
+            if name in ("ends", "footprint") and getattr(self, name) is None:
                 continue
             _finite(**{f"weight '{name}'": getattr(self, name)})
             _within(f"weight '{name}'", getattr(self, name), 0.0, MAX_WEIGHT)

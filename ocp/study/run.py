@@ -18,6 +18,7 @@ from ..body.apply import ChangedBody
 from ..body.apply import apply as apply_changes
 from ..convert.ipopt import IpoptSolver
 from ..convert.held import pointwise_applies, solve_held
+from ..convert.goals.footprint import CAPTURE_FOOTPRINT, MOTION_FOOTPRINT
 from ..convert.options import WINDOW_ENDS
 from ..convert.problem import ConversionProblem
 from ..convert.solve import SUCCESS, capture_from_samples, held_capture, solve_problem
@@ -87,6 +88,9 @@ def convert_problem(job: ConvertJob) -> tuple[ChangedBody, Capture, ConversionPr
     ``job`` (everything a solve needs; nothing is solved or written)."""
     changed, cap = changed_capture(job)
     options = replace(job.options, contact=job.options.contact.for_detected()) if cap.captured_phases else job.options
+    if options.weights.footprint is None:
+        footprint = CAPTURE_FOOTPRINT if cap.captured_phases else MOTION_FOOTPRINT
+        options = replace(options, weights=replace(options.weights, footprint=footprint))
     if options.weights.ends is None:
         ends = WINDOW_ENDS if cap.window is not None and cap.window.cut_from_clip() else 0.0
         options = replace(options, weights=replace(options.weights, ends=ends))

@@ -8,6 +8,8 @@ from dataclasses import replace
 
 import pytest
 
+from ocp.convert.goals.footprint import CAPTURE_FOOTPRINT, MOTION_FOOTPRINT
+from ocp.convert.goals.presets import goals_of
 from ocp.convert.options import ContactOptions, ConversionOptions
 from ocp.motion.contacts import detect_contact_phases
 from ocp.motion.source import MotionSpec
@@ -43,6 +45,18 @@ def test_a_builtin_motions_phases_are_fixed(walk):
     model = walk[0]
     cap, problem = _held(model, MotionSpec("walk"))
     assert not cap.captured_phases and problem.options.contact.footprints == "fixed"
+    assert problem.options.weights.footprint == MOTION_FOOTPRINT
+
+
+def test_a_captures_footprints_weigh_less_unless_told(files):
+    model, src = files[:2]
+    _, problem = _held(model, MotionSpec(str(src)))
+    assert problem.options.weights.footprint == CAPTURE_FOOTPRINT < MOTION_FOOTPRINT
+    told = replace(ConversionOptions(), weights=replace(ConversionOptions().weights, footprint=4.0))
+    _, problem = _held(model, MotionSpec(str(src)), told)
+    assert problem.options.weights.footprint == 4.0
+    assert [g.weight for g in goals_of(problem.options) if g.name == "footprint"] == [4.0]
+    assert [g.weight for g in goals_of(ConversionOptions()) if g.name == "footprint"] == [MOTION_FOOTPRINT]
 
 
 def test_a_files_phases_are_held_as_detected_ones(files):

@@ -5,6 +5,14 @@ import casadi as ca
 
 from .base import Goal
 
+#: weights.footprint (None) where the footprints are a motion's own (a
+#: built-in motion's), and where they come from a capture (detected, or a
+#: contact file's, held by the penalty alone): a lower weight there tracks
+#: the capture better for a fraction of a millimetre more drift
+#: (docs/real_captures.md).
+MOTION_FOOTPRINT = 10.0
+CAPTURE_FOOTPRINT = 1.0
+
 FOOTPRINT_UNIT_M = 0.01   # drift is penalised per (cm)²
 
 

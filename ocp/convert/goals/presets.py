@@ -21,13 +21,15 @@ preset goal's weight.
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 from .actuator import Actuator
 from .base import Goal
 from .contact import ContactDistribution
 from .duration import Duration
 from .effort import Effort
 from .ends import Ends
-from .footprint import Footprint
+from .footprint import MOTION_FOOTPRINT, Footprint
 from .residual import Residual
 from .tracking import Tracking
 
@@ -45,6 +47,8 @@ GOALS: dict[str, type[Goal]] = {g.name: g for g in (
 def goals_of(options) -> tuple[Goal, ...]:
     """The goal list of :class:`ocp.convert.options.ConversionOptions`."""
     w = options.weights
+    if w.footprint is None:
+        w = replace(w, footprint=MOTION_FOOTPRINT)
     footprints = options.contact.footprints
     if options.objective == "paper":
         r = 1.0 / w.residual

@@ -124,10 +124,13 @@ def test_metrics_json_is_written_last_with_the_documented_keys(converted):
 
 
 def test_options_yaml_reloads_to_the_options_used(converted):
-    """The options as used: weights.ends resolved (0: a whole motion, not a window cut from a clip)."""
+    """The options as used: weights.ends resolved (0: a whole motion, not a window cut from a clip),
+    weights.footprint too (a motion without contact phases from a capture: the motions' weight)."""
     import dataclasses
-    used = dataclasses.replace(OPTIONS, weights=dataclasses.replace(OPTIONS.weights, ends=0.0))
-    assert OPTIONS.weights.ends is None
+    from ocp.convert.goals.footprint import MOTION_FOOTPRINT
+    used = dataclasses.replace(OPTIONS, weights=dataclasses.replace(OPTIONS.weights, ends=0.0,
+                                                                  footprint=MOTION_FOOTPRINT))
+    assert OPTIONS.weights.ends is None and OPTIONS.weights.footprint is None
     assert from_dict(ConversionOptions, load_yaml(converted / "options.yaml")) == used
 
 

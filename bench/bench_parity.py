@@ -59,11 +59,15 @@ def _bodies(tmp: Path) -> None:
     model = load_model("default")
 
     def side(scale, suffix):
-        return dataclasses.replace(model, muscles=tuple(
-            dataclasses.replace(m, max_force_scale=scale) if m.name.endswith(suffix) else m for m in model.muscles))
+        doc = json.loads(dumps_model(dataclasses.replace(model, muscles=tuple(
+            dataclasses.replace(m, max_force_scale=scale) if m.name.endswith(suffix) else m for m in model.muscles))))
+        # No muscle groups: the reference commit's model reader predates them
+        # (they name muscles for changes, and change nothing in the physics).
+        doc.pop("muscle_groups", None)
+        return json.dumps(doc)
 
-    (tmp / "weak30.json").write_text(dumps_model(side(0.3, "_r")))
-    (tmp / "limp.json").write_text(dumps_model(side(0.2, "_r")))
+    (tmp / "weak30.json").write_text(side(0.3, "_r"))
+    (tmp / "limp.json").write_text(side(0.2, "_r"))
 
 
 def _extract(commit: str, into: Path) -> Path:

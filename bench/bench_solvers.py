@@ -295,18 +295,29 @@ def _solve_method(model, method: str, cap_s: float, stop_J: float | None = None)
                  "inner_bvls_points": st.get("inner_bvls_points")}
     else:
         history = iterate_history(tr, log)
+        feasible = len(history)
         init = st.get("initial_point", {})
         init_s = float(init.get("solve_wall_s", 0.0))
         if not init.get("ipopt_call", True):
             # Found before the first IPOPT call, so not in the iterates' clock.
             history = [(t + init_s, *rest) for t, *rest in history]
         solve_s = float(st["solve_wall_s"]) + init_s
+        polish = st.get("forces")
+        if polish and history:
+            # What ocp delivers is IPOPT's motion with each point's least-squares
+            # forces (ocp.convert.held.polish_forces), which lowers J below any
+            # iterate's: the polished point is the last of the history, once
+            # the polish is done (the same motion, so the same feet).
+            solve_s += float(polish["wall_s"])
+            history.append((solve_s, float(sol.objective["total"]), float(sol.objective["J_scaled"]),
+                            history[-1][-1]))
         extra = {"initial_point": init.get("method"), "initial_point_s": init_s,
                  "initial_point_iterations": init.get("iterations"),
                  "initial_point_status": init.get("status"),
-                 "iterates_recorded": len(log.records), "iterates_kinematically_feasible": len(history),
+                 "iterates_recorded": len(log.records), "iterates_kinematically_feasible": feasible,
                  "function_evaluation_s": st.get("function_evaluation_s"),
-                 "solver_internal_s": st.get("solver_internal_s")}
+                 "solver_internal_s": st.get("solver_internal_s"),
+                 "polish_s": float(polish["wall_s"]) if polish else 0.0}
     m = sol.metrics()
     rows = [(t, f, J) for t, f, J, *_ in history]
     on = sol.contact_active

@@ -2,8 +2,7 @@
 Bandai kick's 1–3 s window (scenarios/real/kick_weak_right_leg.yaml), its
 baseline on the sized body, then the right leg at 50 % and at 20 %.  Both
 weakened legs kick lower than the baseline: the kicking toe's peak and the
-hip's peak flexion (measured 0.838 → 0.625 / 0.510 m, 74.9° → 64.6° /
-62.9°; docs/real_captures.md)."""
+hip's peak flexion (measured figures: docs/real_captures.md)."""
 from __future__ import annotations
 
 import json

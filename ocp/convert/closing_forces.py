@@ -150,12 +150,11 @@ class ClosingForces:
         ``warm`` reuses (and updates) its active set, else BVLS at every point."""
         return self._solve(self.stacked(Q, Qd, Qdd, PP, Tf), warm)
 
-    def closing_point(self, C, Tf: float, Q, Qd, Qdd, PP) -> tuple[np.ndarray, np.ndarray]:
-        """(the NLP point, Z*) of the motion with coefficients C: :meth:`solve`
-        then :meth:`nlp_point`, its least squares built once."""
+    def closing_point(self, C, Tf: float, Q, Qd, Qdd, PP) -> np.ndarray:
+        """The NLP point of the motion with coefficients C and its closing
+        forces: :meth:`solve` then :meth:`nlp_point`, the least squares built once."""
         ls = self.stacked(Q, Qd, Qdd, PP, Tf)
-        Z = self._solve(ls, None)
-        return self._point(C, Tf, Z, ls), Z
+        return self._point(C, Tf, self._solve(ls, None), ls)
 
     def _solve(self, ls, warm) -> np.ndarray:
         solver = warm or self.active_set()
@@ -187,7 +186,7 @@ class ClosingForces:
         C = tr.capture_coefficients
         Q, Qd, Qdd = tr.motion_samples(C, 1.0)
         PP = tr.point_parameter_values(tr.parameters(scale, ext))
-        return self.closing_point(C, 1.0, Q, Qd, Qdd, PP)[0]
+        return self.closing_point(C, 1.0, Q, Qd, Qdd, PP)
 
     def kkt_multipliers(self, x: np.ndarray, p: np.ndarray):
         """Multipliers consistent with the point ``x`` of closing forces, as

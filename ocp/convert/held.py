@@ -57,7 +57,7 @@ def polish_forces(forces: ClosingForces, x: np.ndarray, p: np.ndarray) -> tuple[
     Tf = float(np.asarray(parts["T"]).squeeze())
     Q, Qd, Qdd = tr.motion_samples(parts["C"], Tf)
     PP = tr.point_parameter_values(p)
-    y = L.split(forces.closing_point(parts["C"], Tf, Q, Qd, Qdd, PP)[0])
+    y = L.split(forces.closing_point(parts["C"], Tf, Q, Qd, Qdd, PP))
     out = dict(parts)
     for block in ("a", "u", "e", "lam"):
         out[block] = y[block]

@@ -81,10 +81,11 @@ def _check_overlaps(phases, path) -> None:
 
 
 def contact_phases_from_file(path: str | Path, model: Model, times: np.ndarray,
-                             q: np.ndarray) -> tuple[DetectedPhase, ...]:
-    """The file's phases checked against the model and the clip (times, q)."""
+                             q: np.ndarray, tracks=None) -> tuple[DetectedPhase, ...]:
+    """The file's phases checked against the model and the clip (times, q);
+    ``tracks``: :func:`contact_point_tracks` of the clip, when known."""
     spec = read_contact_file(path)
-    names, pos = contact_point_tracks(model, times, q)
+    names, pos = tracks if tracks is not None else contact_point_tracks(model, times, q)
     t0, t1 = float(times[0]), float(times[-1])
     tol = 1e-6 * max(1.0, t1 - t0)
     out = []
@@ -113,11 +114,12 @@ def contact_phases_from_file(path: str | Path, model: Model, times: np.ndarray,
 FAR_FOOTPRINT_M = 0.05
 
 
-def far_footprints(path, phases, model: Model, times: np.ndarray, q: np.ndarray) -> list[str]:
+def far_footprints(path, phases, times: np.ndarray, tracks) -> list[str]:
     """Notes on the phases whose footprint lies more than FAR_FOOTPRINT_M from
-    where the motion puts the point at the middle of the phase: the
-    conversion pulls the foot there, which is seldom what a typo meant."""
-    names, pos = contact_point_tracks(model, times, q)
+    where the motion puts the point at the middle of the phase (``tracks``:
+    :func:`contact_point_tracks` of the clip): the conversion pulls the foot
+    there, which is seldom what a typo meant."""
+    names, pos = tracks
     notes = []
     for i, ph in enumerate(phases):
         mid = 0.5 * (max(ph.t_start, float(times[0])) + min(ph.t_end, float(times[-1])))

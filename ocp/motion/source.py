@@ -147,10 +147,11 @@ def load_capture(model: Model, spec: MotionSpec, *, detect: bool = True,
         q = ground.q
         notes.extend(ground.notes())
     if spec.contacts is not None:
-        given = contact_phases_from_file(spec.contacts, model, times, q)
+        tracks = contact_point_tracks(model, times, q)
+        given = contact_phases_from_file(spec.contacts, model, times, q, tracks)
         phases = phases_from_detected(given, t0, duration)
         notes.append(f"{len(phases)} contact phases from {spec.contacts}")
-        notes.extend(far_footprints(spec.contacts, given, model, times, q))
+        notes.extend(far_footprints(spec.contacts, given, times, tracks))
         files += (str(spec.contacts),)
     elif builtin:
         phases = window_phases(own, float(table.time[0]), float(table.time[-1]), t0, float(times[-1]))

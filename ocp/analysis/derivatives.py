@@ -41,8 +41,7 @@ def spline_derivatives(model: Model, times, q, at=None, *, source=None) -> Deriv
     at = times if at is None else np.asarray(at, float)
     duration = float(times[-1] - times[0])
     spans = max(1, min((len(times) - 1) // 2, int(round(duration * SPLINE_MAX_KNOT_RATE_HZ))))
-    rotational = [model.coordinate(c).motion_type == "rotational"
-                  for c in model.independent_coordinates]
+    rotational = [not model.is_length(c) for c in model.independent_coordinates]
     spline = fit_trajectory(times, q, model.independent_coordinates, rotational=rotational,
                             n_spans=spans, source=source)
     spans = spline.basis.n_spans

@@ -165,12 +165,9 @@ def _coordinate_units(model, labels) -> dict[str, str]:
     rotational = set(rotational_coordinates(model))
     units = {}
     for label in labels:
-        c = model.coordinate(label)
         if label in rotational:
             units[label] = "deg"
-        elif c.motion_type == "translational" or {
-                ax.kind for j in model.joints for ax in j.axes if label in ax.coordinates
-        } == {"translation"}:
+        elif model.is_length(label):
             units[label] = "m"
         else:
             units[label] = "-"

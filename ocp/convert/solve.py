@@ -30,7 +30,7 @@ def capture_from_samples(model: Model, times, q, *, n_spans=None,
                          transcription: TranscriptionOptions | None = None):
     """The capture as a B-spline; with ``transcription`` given, on the very
     basis the conversion will use (so its refit is exact)."""
-    rot = [model.coordinate(c).motion_type == "rotational" for c in model.independent_coordinates]
+    rot = [not model.is_length(c) for c in model.independent_coordinates]
     if n_spans is None and transcription is not None:
         duration = float(times[-1] - times[0])
         n_spans = transcription.n_spans or max(4, int(round(duration / transcription.knot_spacing_s)))

@@ -105,8 +105,7 @@ class BSplineCollocation:
                                     HillSettings(mo.passive, mo.active_width_scale),
                                     tuple((ld.body, ld.point) for ld in problem.loads))
         self.weight, self.height = body_scales(self.model, self.sk)
-        self.rotational = np.array([self.model.coordinate(c).motion_type != "translational"
-                                    for c in self.sk.coordinates])
+        self.rotational = np.array([not self.model.is_length(c) for c in self.sk.coordinates])
         self.tau_scale = np.where(self.rotational, self.weight * self.height, self.weight)
         self.q_scale = np.where(self.rotational, 1.0, 0.1)
         self.root = np.array([c in problem.root_coordinates for c in self.sk.coordinates])

@@ -34,12 +34,19 @@ from ..numerics.interrupt import StopOnSignal
 class StallRule:
     """No progress for ``window`` iterations (after at least ``min_iterations``):
     the violation's best not ``factor``× below the best before the window,
-    and the objective's best not ``objective_drop`` (relative) below it."""
+    and the objective's best not ``objective_drop`` (relative) below it.
+    A solve whose best recent violation is within ``near_factor`` × the
+    feasible one is given ``near_window`` iterations instead: near feasible,
+    the valley's steps bring the violation under it only now and then (the
+    subject01 IK walk on gait2392 reaches its plateau 43 iterations after
+    40 flat ones, docs/real_captures.md)."""
     window: int = 40
     min_iterations: int = 60
     factor: float = 2.0
     objective_drop: float = 0.02
     feasible_violation: float = 1e-4     # below this the solve is feasible: only the objective counts
+    near_factor: float = 10.0
+    near_window: int = 120
 
 
 @dataclass(frozen=True)
@@ -123,6 +130,12 @@ class SolveWatch:
         before, recent = h[:-r.window], h[-r.window:]
         v0 = min(it.violation for it in before)
         v1 = min(it.violation for it in recent)
+        if r.feasible_violation < v1 <= r.near_factor * r.feasible_violation and r.near_window > r.window:
+            if len(h) < r.near_window + 1:
+                return False
+            before, recent = h[:-r.near_window], h[-r.near_window:]
+            v0 = min(it.violation for it in before)
+            v1 = min(it.violation for it in recent)
         if v1 <= r.feasible_violation:
             # Feasible points in the window: not stalled; a flat objective
             # there is the plateau's to judge (without it, a stall).

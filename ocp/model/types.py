@@ -311,6 +311,25 @@ class Model:
     def muscle_names(self) -> tuple[str, ...]:
         return tuple(m.name for m in self.muscles)
 
+    @cached_property
+    def _lengths(self) -> frozenset[str]:
+        drives: dict[str, set[str]] = {}
+        for j in self.joints:
+            for ax in j.axes:
+                for c in ax.coordinates:
+                    drives.setdefault(c, set()).add(ax.kind)
+        # gait2392's pelvis translations are "coupled" (a MultiplierFunction
+        # wraps their LinearFunction) yet they are metres all the same
+        return frozenset(c.name for c in self.coordinates if c.motion_type == "translational"
+                         or (c.motion_type == "coupled" and drives.get(c.name) == {"translation"}))
+
+    def is_length(self, name: str) -> bool:
+        """Whether coordinate ``name`` is measured in metres: translational,
+        or coupled and driving translation axes only.  Everything else is an
+        angle (radians) for scaling, tracking and unwrapping."""
+        self.coordinate(name)
+        return name in self._lengths
+
     @property
     def total_mass(self) -> float:
         return float(sum(b.mass for b in self.bodies))

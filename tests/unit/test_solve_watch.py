@@ -45,3 +45,21 @@ def test_a_feasible_flat_objective_is_a_plateau_not_a_stall():
     # An infeasible last iterate is no plateau: the watch waits for a feasible one.
     w.start(np.zeros(1), np.zeros(1))
     assert not any(w.observe(50.0, np.array([v])) for v in [1e-6] * 7 + [1e-3] * 7)
+
+
+def test_a_near_feasible_solve_gets_the_longer_window():
+    """Within near_factor × the feasible violation the solve is given
+    near_window iterations: a valley that dips under the threshold only
+    now and then is not declared stalled after the short window."""
+    rule = StallRule(window=10, min_iterations=15, factor=2.0, objective_drop=0.02,
+                     near_factor=10.0, near_window=30)
+    w = SolveWatch(rule=rule, plateau=None)
+    w.start(np.zeros(1), np.zeros(1))
+    v = [1e-2] * 5 + [3e-4] * 60                    # 3 × the feasible 1e-4: near feasible
+    stops = [k for k, vk in enumerate(v) if w.observe(10.0, np.array([vk]))]
+    assert w.stopped == "stall" and stops[0] == 35  # 5 + the long window of 30, not 5 + 10
+    # Far from feasible the short window still holds.
+    w = SolveWatch(rule=rule, plateau=None)
+    w.start(np.zeros(1), np.zeros(1))
+    stops = [k for k, vk in enumerate([1.0] * 5 + [0.3] * 60) if w.observe(10.0, np.array([vk]))]
+    assert stops[0] == 15

@@ -20,7 +20,7 @@ Domain = dict[str, tuple[float, float]]
 def sane_range(model: Model, name: str) -> tuple[float, float]:
     c = model.coordinate(name)
     lo, hi = c.range
-    if c.motion_type == "translational":
+    if model.is_length(name):
         return (max(lo, c.default_value - TRANSLATION_HALF_RANGE),
                 min(hi, c.default_value + TRANSLATION_HALF_RANGE))
     return max(lo, -math.pi), min(hi, math.pi)
@@ -41,7 +41,7 @@ def motion_domain(model: Model, q_samples, margin_rad: float = 0.35,
     Q = check_samples(model, q_samples, "q_samples")
     out: Domain = {}
     for j, name in enumerate(model.independent_coordinates):
-        margin = margin_m if model.coordinate(name).motion_type == "translational" else margin_rad
+        margin = margin_m if model.is_length(name) else margin_rad
         rlo, rhi = sane_range(model, name)
         lo = float(np.clip(Q[:, j].min() - margin, rlo, rhi))
         hi = float(np.clip(Q[:, j].max() + margin, rlo, rhi))

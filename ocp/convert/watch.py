@@ -63,6 +63,18 @@ class PlateauRule:
     min_iterations: int = 20
     drop: float = 5e-3
     feasible_violation: float = 1e-4
+    #: objectives below this are judged against it, not against themselves
+    #: (``PLATEAU_FLOOR``: the size under which an objective counts as none)
+    floor: float = 1.0
+
+
+#: PlateauRule.floor per objective.  The tracking objective's unit is
+#: meaningful (1 rad² of tracking over the motion), so a drop of 0.5 % of 1
+#: is nothing; the paper's J is τ_ext² alone, whose whole value is ~1e-6 on
+#: the penalty formulation, so a floor of 1 would call any feasible iterate
+#: a plateau (the weak kick stopped at 27 iterations with τ_ext RMS
+#: 0.62 N·m): there the floor is the bench's J_FLOOR (τ_ext ≈ 1 mN·m).
+PLATEAU_FLOOR = {"tracking": 1.0, "paper": 1e-12}
 
 
 @dataclass
@@ -120,7 +132,7 @@ class SolveWatch:
             return False
         best_before = min(feasible)
         best = min([best_before] + [it.objective for it in h[-r.window:] if it.violation <= r.feasible_violation])
-        scale = max(abs(best_before), 1.0)
+        scale = max(abs(best_before), r.floor)
         return best_before - best < r.drop * scale and h[-1].objective - best < r.drop * scale
 
     def _stalled(self) -> bool:

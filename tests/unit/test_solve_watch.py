@@ -63,3 +63,16 @@ def test_a_near_feasible_solve_gets_the_longer_window():
     w.start(np.zeros(1), np.zeros(1))
     stops = [k for k, vk in enumerate([1.0] * 5 + [0.3] * 60) if w.observe(10.0, np.array([vk]))]
     assert stops[0] == 15
+
+
+def test_a_small_objective_is_judged_against_the_floor():
+    """The paper objective's J is ~1e-6: against the tracking floor of 1 every
+    feasible iterate would be a plateau; against its own floor (1e-12) a J
+    still halving every few iterations is progress."""
+    f = list(1e-6 * np.geomspace(1.0, 1e-3, 60))       # falls 11 % an iteration
+    def stop(floor):
+        w = SolveWatch(rule=RULE, plateau=PlateauRule(window=8, min_iterations=8, floor=floor))
+        w.start(np.zeros(1), np.zeros(1))
+        return next((k for k, fk in enumerate(f) if w.observe(fk, np.array([1e-6]))), -1)
+    assert stop(1.0) == 8                                # the tracking floor: stopped at once
+    assert stop(1e-12) == -1                             # the paper floor: still falling

@@ -121,7 +121,7 @@ def _seams(source: SkeletonMotion, back: SkeletonMotion, first: int, last: int,
 
 def _on_capture(table, model, record):
     """The motion with the floor shift and belt of its conversion undone."""
-    if record is None or (not record.shift_m and record.belt is None):
+    if record is None or (not record.shift_m and record.belt is None and not record.floor_profile):
         return table
     names = list(model.independent_coordinates)
     cols = [table.labels.index(c) for c in names]

@@ -5,8 +5,8 @@ imported (:data:`WINDOW_KEY`: first and last frame time, in the capture's
 own time) and the clip it was cut from (:data:`CLIP_KEY`: the source's frame
 count and frame time).  ``ocp convert`` carries the record into its
 ``motion.mot``, narrowed to the span it converted, and adds how it moved the
-capture onto the ground plane (:data:`SHIFT_KEY`, :data:`BELT_KEY`;
-:func:`ocp.motion.floor.on_ground`).  The converted motion's own times start
+capture onto the ground plane (:data:`SHIFT_KEY`, :data:`BELT_KEY`, or for a
+floor that is not level :data:`PROFILE_KEY`; :func:`ocp.motion.floor.on_ground`).  The converted motion's own times start
 at the window's start but its duration may differ (a conversion with a free
 duration); ``ocp motion export`` therefore takes the source window from the
 record, not from the motion's time span, and puts the motion back where the
@@ -22,12 +22,13 @@ import numpy as np
 
 from ..errors import MotionError
 from ..model.types import Model
-from .floor import displaced
+from .floor import displaced, shift_at
 
 WINDOW_KEY = "ocp_capture_window"
 CLIP_KEY = "ocp_capture_clip"
 SHIFT_KEY = "ocp_capture_shift_m"
 BELT_KEY = "ocp_capture_belt"
+PROFILE_KEY = "ocp_capture_floor_profile"
 
 
 def _text(x: float) -> str:
@@ -45,6 +46,9 @@ class CaptureWindow:
     frame_time: float | None = None
     shift_m: float = 0.0
     belt: tuple[float, float] | None = None
+    #: (capture time, vertical shift) knots of a floor that was not level
+    #: (:func:`ocp.motion.floor.floor_profile`), instead of ``shift_m``
+    floor_profile: tuple[tuple[float, float], ...] | None = None
 
     def header(self) -> dict[str, str]:
         out = {WINDOW_KEY: f"{_text(self.t0)} {_text(self.t1)}"}
@@ -54,6 +58,8 @@ class CaptureWindow:
             out[SHIFT_KEY] = _text(self.shift_m)
         if self.belt is not None:
             out[BELT_KEY] = f"{_text(self.belt[0])} {_text(self.belt[1])}"
+        if self.floor_profile:
+            out[PROFILE_KEY] = " ".join(f"{_text(t)} {_text(s)}" for t, s in self.floor_profile)
         return out
 
     def cut_from_clip(self) -> bool:
@@ -66,10 +72,12 @@ class CaptureWindow:
         return self.t0 > half or self.t1 < end - half
 
     def narrowed(self, t0: float, t1: float, *, shift_m: float = 0.0,
-                 belt: tuple[float, float] | None = None) -> "CaptureWindow":
+                 belt: tuple[float, float] | None = None,
+                 floor_profile=None) -> "CaptureWindow":
         """The record of the part [t0, t1] of this window, moved as said."""
+        profile = tuple((float(t), float(s)) for t, s in floor_profile) if floor_profile else None
         return CaptureWindow(float(t0), float(t1), self.frames, self.frame_time,
-                             float(shift_m), None if belt is None else tuple(map(float, belt)))
+                             float(shift_m), None if belt is None else tuple(map(float, belt)), profile)
 
 
 def _numbers(metadata: Mapping[str, str], key: str, n: int, source) -> list[float] | None:
@@ -106,7 +114,23 @@ def recorded_window(metadata: Mapping[str, str], source=None) -> CaptureWindow |
     shift = _numbers(metadata, SHIFT_KEY, 1, source)
     belt = _numbers(metadata, BELT_KEY, 2, source)
     return CaptureWindow(t0, t1, frames, frame_time, shift[0] if shift else 0.0,
-                         tuple(belt) if belt else None)
+                         tuple(belt) if belt else None, _profile(metadata, source))
+
+
+def _profile(metadata: Mapping[str, str], source) -> tuple[tuple[float, float], ...] | None:
+    raw = metadata.get(PROFILE_KEY)
+    if raw is None:
+        return None
+    try:
+        values = [float(w) for w in str(raw).split()]
+    except ValueError:
+        values = []
+    times = values[::2]
+    if (len(values) < 2 or len(values) % 2 or not all(math.isfinite(v) for v in values)
+            or any(b <= a for a, b in zip(times, times[1:]))):
+        raise MotionError(f"expected pairs of time and shift (m), times increasing, got {raw!r}",
+                          source=source, where=PROFILE_KEY)
+    return tuple(zip(times, values[1::2]))
 
 
 def off_ground(model: Model, times, q: np.ndarray, record: CaptureWindow) -> np.ndarray:
@@ -116,6 +140,11 @@ def off_ground(model: Model, times, q: np.ndarray, record: CaptureWindow) -> np.
     t = np.asarray(times, float)
     d = np.zeros((len(t), 3))
     d[:, 1] = -record.shift_m
+    if record.floor_profile:
+        # the converted motion's duration may differ: its times map onto the window's
+        span = t[-1] - t[0] if len(t) > 1 else 0.0
+        tc = record.t0 + (t - t[0]) * ((record.t1 - record.t0) / span if span > 0 else 0.0)
+        d[:, 1] = -shift_at(record.floor_profile, tc)
     if record.belt is not None:
         d[:, 0] = record.belt[0] * (t - record.t0)
         d[:, 2] = record.belt[1] * (t - record.t0)

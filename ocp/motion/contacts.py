@@ -93,6 +93,9 @@ class GroundFit:
     floor_m: float | None
     belt: tuple[float, float] | None
     still_fraction: float
+    #: (mid time, height) of each stance — a run of frames whose lowest
+    #: point at rest is on one limb — for a floor that is not level
+    stances: tuple[tuple[float, float], ...] = ()
 
     @property
     def offset_m(self) -> float:
@@ -178,6 +181,23 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
     return runs
 
 
+def _stances(t, lowest, limb, band: float, min_duration_s: float) -> tuple[tuple[float, float], ...]:
+    """(mid time, median height) of each run of frames whose lowest point
+    at rest is within the floor band and on one limb, lasting at least
+    ``min_duration_s``: where each stance meets the capture's floor."""
+    ok = np.isfinite(lowest) & (lowest <= band)
+    out, start = [], None
+    for i in range(len(t) + 1):
+        same = i < len(t) and ok[i] and start is not None and limb[i] == limb[start]
+        if start is not None and not same:
+            if t[i - 1] - t[start] >= min_duration_s:
+                out.append((float(0.5 * (t[start] + t[i - 1])), float(np.median(lowest[start:i]))))
+            start = None
+        if i < len(t) and ok[i] and start is None:
+            start = i
+    return tuple(out)
+
+
 def _velocities(pos: np.ndarray, t: np.ndarray) -> np.ndarray:
     return np.gradient(pos, t, axis=0) if len(t) > 1 else np.zeros_like(pos)
 
@@ -227,10 +247,14 @@ def fit_ground(model: Model, times, q, settings: ContactDetection | None = None,
                           "(ocp convert --airborne)", source=source)
     # Each frame's lowest point at rest: the other points of a planted foot
     # (a heel while the toe is down) stand higher and would raise the median.
-    hs = np.where(still, h, np.inf).min(axis=1)
-    hs = hs[np.isfinite(hs)]
-    floor = float(np.median(hs[hs <= hs.min() + FLOOR_BAND_M]))
-    fit = GroundFit(st.ground_height_m, floor, belt, float(still.mean()))
+    at_rest = np.where(still, h, np.inf)
+    lowest_each = at_rest.min(axis=1)
+    hs = lowest_each[np.isfinite(lowest_each)]
+    band = hs.min() + FLOOR_BAND_M
+    floor = float(np.median(hs[hs <= band]))
+    limb = limbs(model, names)[np.argmin(at_rest, axis=1)]
+    stances = _stances(t, lowest_each, limb, band, st.min_duration_s)
+    fit = GroundFit(st.ground_height_m, floor, belt, float(still.mean()), stances)
     if abs(fit.offset_m) > st.floor_tolerance_m and not st.airborne:
         raise MotionError(f"the feet never come near the ground: contact points at rest stand "
                           f"{fit.offset_m:+.3f} m from the ground plane y = {st.ground_height_m:g} m "

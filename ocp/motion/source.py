@@ -156,8 +156,7 @@ def load_capture(model: Model, spec: MotionSpec, *, detect: bool = True,
     elif builtin:
         phases = window_phases(own, float(table.time[0]), float(table.time[-1]), t0, float(times[-1]))
     elif detected:
-        floor = ground.fit.floor_m + ground.shift_m if ground.fit.floor_m is not None else None
-        fit = GroundFit(st.ground_height_m, floor, None, ground.fit.still_fraction)
+        fit = GroundFit(st.ground_height_m, ground.floor_m, None, ground.fit.still_fraction)
         phases = phases_from_detected(detect_contact_phases(model, times, q, st, fit=fit), t0, duration)
         if not st.airborne:
             notes.append(f"detected {len(phases)} contact phases")
@@ -170,6 +169,7 @@ def load_capture(model: Model, spec: MotionSpec, *, detect: bool = True,
         whole = recorded_window(table.metadata, spec.source) or CaptureWindow(t0, float(times[-1]))
         window = whole.narrowed(t0, float(times[-1]),
                                 shift_m=ground.shift_m if ground is not None else 0.0,
-                                belt=ground.belt if ground is not None else None)
+                                belt=ground.belt if ground is not None else None,
+                                floor_profile=ground.profile if ground is not None else None)
     captured_phases = detected or (spec.contacts is not None and bool(phases))
     return Capture(times, q, phases, tuple(notes), label, builtin, files, ground, captured_phases, window)

@@ -8,8 +8,8 @@ import pytest
 
 from ocp.errors import MotionError
 from ocp.model import load_model
-from ocp.motion.capture_window import (BELT_KEY, CLIP_KEY, SHIFT_KEY, WINDOW_KEY, CaptureWindow,
-                                       off_ground, recorded_window)
+from ocp.motion.capture_window import (BELT_KEY, CLIP_KEY, PROFILE_KEY, SHIFT_KEY, WINDOW_KEY,
+                                       CaptureWindow, off_ground, recorded_window)
 from ocp.motion.bvh import read_bvh
 from ocp.motion.floor import displaced
 from ocp.motion.retarget import _window
@@ -34,6 +34,9 @@ def test_header_round_trip():
     (CLIP_KEY, "0 0.01", "expected a frame count and a positive frame time, got '0 0.01'"),
     (SHIFT_KEY, "nan", "expected 1 number, got 'nan'"),
     (BELT_KEY, "1", "expected 2 numbers, got '1'"),
+    (PROFILE_KEY, "0.1 0.02 0.3", "expected pairs of time and shift (m), times increasing, got '0.1 0.02 0.3'"),
+    (PROFILE_KEY, "0.3 0.02 0.1 0.01", "expected pairs of time and shift (m), times increasing, got "
+                                       "'0.3 0.02 0.1 0.01'"),
 ])
 def test_bad_records_name_their_key(key, value, expected):
     header = {WINDOW_KEY: "1 2", key: value}

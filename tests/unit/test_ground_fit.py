@@ -98,3 +98,38 @@ def test_a_foot_on_its_edge_has_its_other_side_in_the_air(walk):
     left = [(p.point, p.t_start, p.t_end) for p in phases if p.point.endswith("_l")]
     assert left == [(p.point, p.t_start, p.t_end) for p in detect_contact_phases(model, t, q)
                     if p.point.endswith("_l")]
+
+
+def test_a_floor_that_drifts_is_levelled_stance_by_stance(walk):
+    """A capture whose floor rises 5 cm over the cycle (a drifting rig, a
+    tilted lab floor): one shift cannot put both stances on the plane; a
+    smooth shift through the stances does, the record carries it, and
+    off_ground takes it off again (a converted motion of another duration
+    too)."""
+    from ocp.motion.capture_window import CaptureWindow, off_ground, recorded_window
+    model, t, q, names = walk
+    assert on_ground(model, t, q).profile is None          # level: one shift
+    ty = names.index("pelvis_ty")
+    drift = 0.05 * (t - t[0]) / (t[-1] - t[0])
+    tilted = _shift(q, names, "pelvis_ty", drift)
+    heights = [h for _, h in fit_ground(model, t, tilted).stances]
+    assert len(heights) == 2 and max(heights) - min(heights) > 0.02
+    g = on_ground(model, t, tilted)
+    assert g.profile is not None and g.shift_m == 0.0 and g.floor_m == 0.0
+    assert "not level" in g.notes()[0] and "\n" not in g.notes()[0]
+    assert all(abs(h) < 0.001 for _, h in fit_ground(model, t, g.q).stances)
+    # between the stances the shift takes the drift off (PCHIP reproduces a straight line)
+    mid = (t > g.profile[0][0]) & (t < g.profile[-1][0])
+    assert np.allclose(g.q[mid, ty], q[mid, ty], atol=2e-4)
+    # the level walk's phases, to two frames (before the first stance's middle and after
+    # the last's the shift is held, and what drift is there is left)
+    a = detect_contact_phases(model, t, q)
+    b = detect_contact_phases(model, t, g.q)
+    assert [p.point for p in a] == [p.point for p in b]
+    assert np.allclose([(p.t_start, p.t_end) for p in a], [(p.t_start, p.t_end) for p in b], atol=0.021)
+    # the record round-trips and takes the shift off again
+    rec = recorded_window(CaptureWindow(t[0], t[-1]).narrowed(t[0], t[-1], floor_profile=g.profile).header())
+    assert rec.floor_profile == g.profile                 # repr: exact
+    assert np.allclose(off_ground(model, t, g.q, rec), tilted, atol=1e-12)
+    slower = t[0] + 1.2 * (t - t[0])                        # a conversion 20 % longer
+    assert np.allclose(off_ground(model, slower, g.q, rec), tilted, atol=1e-12)

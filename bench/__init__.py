@@ -6,7 +6,7 @@ OpenSim peers (MocoInverse, Static Optimization) run as subprocesses in the
 same run when the peer environment exists (``make peers-env``), and nothing
 is quoted.
 
-    python -m bench            # the full run, about 12 minutes on 2 cores
+    python -m bench            # the full run, about 23 minutes on 2 cores
     python -m bench --quick    # smoke run: small grids, short caps
     python -m bench --only physics inverse
 

@@ -22,13 +22,14 @@ from datetime import datetime, timezone  # noqa: E402
 
 from . import PROJECT, SHARED, table  # noqa: E402
 
-BUDGET_S = 15 * 60
+# The sections took 18 min on 2 cores (2026-12-18); the real captures add ~5.
+BUDGET_S = 25 * 60
 
 
 def _sections():
     from . import bench_conversion as conv
-    from . import (bench_fatigue, bench_ik, bench_inverse, bench_parity, bench_peers, bench_physics, bench_render,
-                   bench_series, bench_solvers)
+    from . import (bench_fatigue, bench_ik, bench_inverse, bench_parity, bench_peers, bench_physics, bench_real,
+                   bench_render, bench_series, bench_solvers)
     return {
         "solvers": (bench_solvers.run_solvers, bench_solvers.report_solvers),
         "kick": (conv.run_kick, conv.report_kick),
@@ -41,6 +42,7 @@ def _sections():
         "parity": (bench_parity.run, bench_parity.report),
         "peers": (bench_peers.run, bench_peers.report),
         "series": (bench_series.run, bench_series.report),
+        "real": (bench_real.run, bench_real.report),
     }
 
 
@@ -154,6 +156,11 @@ def _headline(results: dict) -> dict:
         if "compiled" in se:
             out["series_compiled_total_s"] = se["compiled"]["total_s"]
             out["series_compile_once_s"] = se["compiled"]["compile_once_s"]
+    real = results.get("real")
+    if real and "captures" in real:
+        for name, c in real["captures"].items():
+            out[f"real_{name}_s"] = c.get("convert_s")
+        out["real_all_under_30_s"] = real["all_meet_target"]
     return out
 
 

@@ -74,10 +74,22 @@ class CaptureWindow:
     def narrowed(self, t0: float, t1: float, *, shift_m: float = 0.0,
                  belt: tuple[float, float] | None = None,
                  floor_profile=None) -> "CaptureWindow":
-        """The record of the part [t0, t1] of this window, moved as said."""
-        profile = tuple((float(t), float(s)) for t, s in floor_profile) if floor_profile else None
-        return CaptureWindow(float(t0), float(t1), self.frames, self.frame_time,
-                             float(shift_m), None if belt is None else tuple(map(float, belt)), profile)
+        """The record of the part [t0, t1] of this window, moved as said on
+        top of the moves it records already: a converted motion converted
+        again (the baseline protocol's second pass, which detects nothing
+        and moves nothing) keeps the first conversion's floor shift, belt and
+        profile, so that export still finds the capture.  Two profiles add
+        at the union of their knots."""
+        shift = self.shift_m + float(shift_m)
+        belts = [b for b in (self.belt, belt) if b is not None]
+        total_belt = tuple(float(sum(b[k] for b in belts)) for k in range(2)) if belts else None
+        profiles = [p for p in (self.floor_profile, floor_profile) if p]
+        profile = None
+        if profiles:
+            knots = sorted({float(t) for p in profiles for t, _ in p})
+            values = shift + sum(shift_at(p, knots) for p in profiles)
+            profile, shift = tuple(zip(knots, map(float, values))), 0.0
+        return CaptureWindow(float(t0), float(t1), self.frames, self.frame_time, shift, total_belt, profile)
 
 
 def _numbers(metadata: Mapping[str, str], key: str, n: int, source) -> list[float] | None:

@@ -21,11 +21,29 @@ from tests.conftest import shared_file
 def test_header_round_trip():
     rec = CaptureWindow(1.0333333, 2.5, 358, 1 / 30, -0.0458, (0.1, -0.02))
     assert recorded_window(rec.header()) == rec
-    part = rec.narrowed(1.5, 2.0)
+    part = CaptureWindow(1.0333333, 2.5, 358, 1 / 30).narrowed(1.5, 2.0)
     assert (part.t0, part.t1, part.frames, part.shift_m, part.belt) == (1.5, 2.0, 358, 0.0, None)
     assert set(part.header()) == {WINDOW_KEY, CLIP_KEY}
     assert recorded_window({"other": "1"}) is None
     assert set(CaptureWindow(0.0, 1.0).header()) == {WINDOW_KEY}
+
+
+def test_a_converted_motion_converted_again_keeps_the_first_moves():
+    """The baseline protocol's second pass moves nothing: the record keeps
+    the first conversion's shift and belt (export must still find the
+    capture); a second move adds to the first, a profile takes the shift."""
+    first = CaptureWindow(1.0, 3.0, 358, 1 / 30).narrowed(1.0, 3.0, shift_m=-0.045, belt=(1.15, 0.0))
+    again = recorded_window(first.header()).narrowed(1.0, 2.9)
+    assert (again.shift_m, again.belt, again.floor_profile) == (-0.045, (1.15, 0.0), None)
+    more = again.narrowed(1.0, 2.9, shift_m=0.002, belt=(0.01, -0.02))
+    assert more.shift_m == pytest.approx(-0.043) and more.belt == pytest.approx((1.16, -0.02))
+    tilted = again.narrowed(1.0, 2.9, floor_profile=((1.2, 0.01), (2.5, -0.02)))
+    assert tilted.shift_m == 0.0
+    assert [t for t, _ in tilted.floor_profile] == [1.2, 2.5]
+    assert [s for _, s in tilted.floor_profile] == pytest.approx([-0.035, -0.065])
+    both = tilted.narrowed(1.0, 2.9, floor_profile=((2.0, 0.001),))
+    assert [t for t, _ in both.floor_profile] == [1.2, 2.0, 2.5]
+    assert [s for _, s in both.floor_profile][0] == pytest.approx(-0.034)
 
 
 @pytest.mark.parametrize("key, value, expected", [

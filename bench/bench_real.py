@@ -38,10 +38,14 @@ KEYS = ("converged", "iterations", "tracking_rms_deg", "tau_ext_rms", "balance_r
         "ground_penetration_max_m", "solve_wall_s")
 
 
-def _ocp(args: list[str]) -> tuple[int, float, str]:
+def _ocp(args: list[str]) -> tuple[int | None, float, str]:
+    """(exit code, None when it timed out; wall s; its last stderr line)."""
     t0 = time.perf_counter()
-    p = subprocess.run([sys.executable, "-m", "ocp", *args], cwd=PROJECT, capture_output=True, text=True,
-                       timeout=TIMEOUT_S)
+    try:
+        p = subprocess.run([sys.executable, "-m", "ocp", *args], cwd=PROJECT, capture_output=True, text=True,
+                           timeout=TIMEOUT_S)
+    except subprocess.TimeoutExpired:
+        return None, time.perf_counter() - t0, f"timed out after {TIMEOUT_S} s"
     return p.returncode, time.perf_counter() - t0, (p.stderr.strip().splitlines() or [""])[-1]
 
 
@@ -64,7 +68,9 @@ def _one(name: str, tmp: Path) -> dict:
     return row
 
 
-def run() -> dict:
+def run(quick: bool = False) -> dict:
+    if quick:
+        return {"skipped": "not in a --quick run (four real conversions, about 4 minutes)"}
     if not DATA.is_dir():
         return {"skipped": f"{DATA} is absent (../shared not mounted)"}
     with tempfile.TemporaryDirectory(prefix="ocp-bench-real-") as tmp:

@@ -93,6 +93,7 @@ class SolveWatch:
     plateau: PlateauRule | None = field(default_factory=PlateauRule)
     history: list = field(default_factory=list)
     stopped: str | None = None           # "signal", "stall", "plateau" or None
+    stall_window: int = 0                # the window that judged the stall
     _lbg: np.ndarray = field(default=None, repr=False)
     _ubg: np.ndarray = field(default=None, repr=False)
     _t0: float = 0.0
@@ -142,12 +143,14 @@ class SolveWatch:
         before, recent = h[:-r.window], h[-r.window:]
         v0 = min(it.violation for it in before)
         v1 = min(it.violation for it in recent)
+        self.stall_window = r.window
         if r.feasible_violation < v1 <= r.near_factor * r.feasible_violation and r.near_window > r.window:
             if len(h) < r.near_window + 1:
                 return False
             before, recent = h[:-r.near_window], h[-r.near_window:]
             v0 = min(it.violation for it in before)
             v1 = min(it.violation for it in recent)
+            self.stall_window = r.near_window
         if v1 <= r.feasible_violation:
             # Feasible points in the window: not stalled; a flat objective
             # there is the plateau's to judge (without it, a stall).
@@ -164,7 +167,7 @@ class SolveWatch:
         """One line: why the solve stopped, and what was left at ``x``."""
         h = self.history
         n = len(h)
-        why = {"stall": f"no progress in the last {self.rule.window} of {n} iterations",
+        why = {"stall": f"no progress in the last {self.stall_window or self.rule.window} of {n} iterations",
                "signal": "interrupted"}.get(self.stopped, f"stopped after {n} iterations")
         return f"{why}; {left_over(tr, x, h[-1] if h else None)}"
 

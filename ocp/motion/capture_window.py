@@ -156,7 +156,7 @@ def off_ground(model: Model, times, q: np.ndarray, record: CaptureWindow) -> np.
         # the converted motion's duration may differ: its times map onto the window's
         span = t[-1] - t[0] if len(t) > 1 else 0.0
         tc = record.t0 + (t - t[0]) * ((record.t1 - record.t0) / span if span > 0 else 0.0)
-        d[:, 1] = -shift_at(record.floor_profile, tc)
+        d[:, 1] = -(record.shift_m + shift_at(record.floor_profile, tc))
     if record.belt is not None:
         d[:, 0] = record.belt[0] * (t - record.t0)
         d[:, 2] = record.belt[1] * (t - record.t0)

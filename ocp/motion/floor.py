@@ -44,11 +44,15 @@ def floor_profile(fit: GroundFit, tolerance_m: float) -> tuple[tuple[float, floa
 
 def shift_at(profile, times) -> np.ndarray:
     """The profile's vertical shift at ``times``: monotone cubic (PCHIP)
-    between the stances — no overshoot, continuous velocity — and held
-    before the first and after the last."""
+    between the stances — no overshoot — and held before the first and
+    after the last.  The ends are padded with their own values, so PCHIP's
+    slope there is 0 and the velocity stays continuous into the held parts."""
     tk, sk = np.asarray(profile, float).T
     t = np.clip(np.asarray(times, float), tk[0], tk[-1])
-    return PchipInterpolator(tk, sk)(t) if len(tk) > 1 else np.full(len(t), sk[0])
+    if len(tk) == 1:
+        return np.full(len(t), sk[0])
+    pad = max(tk[-1] - tk[0], 1.0)
+    return PchipInterpolator(np.r_[tk[0] - pad, tk, tk[-1] + pad], np.r_[sk[0], sk, sk[-1]])(t)
 
 
 @dataclass(frozen=True)
@@ -144,7 +148,8 @@ def on_ground(model: Model, times, q, settings: ContactDetection | None = None, 
     t = np.asarray(times, float)
     fit = fit_ground(model, t, q, st, source=source)
     d = np.zeros((len(t), 3))
-    profile = floor_profile(fit, st.height_m) if move_floor else None
+    # an airborne motion's lowest points are no stances (nothing is on a floor)
+    profile = floor_profile(fit, st.height_m) if move_floor and not st.airborne else None
     shift = -fit.offset_m if move_floor and fit.floor_m is not None and profile is None else 0.0
     d[:, 1] = shift_at(profile, t) if profile else shift
     if fit.belt is not None:

@@ -41,6 +41,13 @@ def test_a_converted_motion_converted_again_keeps_the_first_moves():
     assert tilted.shift_m == 0.0
     assert [t for t, _ in tilted.floor_profile] == [1.2, 2.5]
     assert [s for _, s in tilted.floor_profile] == pytest.approx([-0.035, -0.065])
+    # off_ground takes off both a shift and a profile, should a record hold both
+    model = load_model("default")
+    names = list(model.independent_coordinates)
+    t = np.linspace(1.0, 2.9, 20)
+    q = np.zeros((t.size, len(names)))
+    rec = CaptureWindow(1.0, 2.9, shift_m=0.01, floor_profile=((1.2, 0.02), (2.5, 0.02)))
+    assert np.allclose(off_ground(model, t, q, rec)[:, names.index("pelvis_ty")], -0.03)
     both = tilted.narrowed(1.0, 2.9, floor_profile=((2.0, 0.001),))
     assert [t for t, _ in both.floor_profile] == [1.2, 2.0, 2.5]
     assert [s for _, s in both.floor_profile][0] == pytest.approx(-0.034)

@@ -117,10 +117,19 @@ def test_a_floor_that_drifts_is_levelled_stance_by_stance(walk):
     g = on_ground(model, t, tilted)
     assert g.profile is not None and g.shift_m == 0.0 and g.floor_m == 0.0
     assert "not level" in g.notes()[0] and "\n" not in g.notes()[0]
-    assert all(abs(h) < 0.001 for _, h in fit_ground(model, t, g.q).stances)
-    # between the stances the shift takes the drift off (PCHIP reproduces a straight line)
+    levelled = fit_ground(model, t, g.q).stances
+    assert len(levelled) == 2 and all(abs(h) < 0.001 for _, h in levelled)
+    # the velocity is continuous where the shift is held (the ends' slope is 0)
+    v = np.gradient(g.q[:, ty] - tilted[:, ty], t)
+    k0 = int(np.searchsorted(t, g.profile[0][0]))
+    assert abs(v[k0 - 1] - v[k0 - 2]) < 1e-3 and abs(v[k0 + 1]) < 5e-3
+    # an airborne motion has no stances to level
+    assert on_ground(model, t, tilted, ContactDetection(airborne=True)).profile is None
+    # between the stances the shift takes most of the drift off (with two knots
+    # and flat ends the cubic is an S, not the drift's straight line)
     mid = (t > g.profile[0][0]) & (t < g.profile[-1][0])
-    assert np.allclose(g.q[mid, ty], q[mid, ty], atol=2e-4)
+    err = np.abs(g.q[mid, ty] - q[mid, ty])
+    assert err.max() < 0.005 and err.max() < 0.25 * np.ptp(drift[mid])
     # the level walk's phases, to two frames (before the first stance's middle and after
     # the last's the shift is held, and what drift is there is left)
     a = detect_contact_phases(model, t, q)

@@ -58,6 +58,7 @@ def test_a_near_feasible_solve_gets_the_longer_window():
     v = [1e-2] * 5 + [3e-4] * 60                    # 3 × the feasible 1e-4: near feasible
     stops = [k for k, vk in enumerate(v) if w.observe(10.0, np.array([vk]))]
     assert w.stopped == "stall" and stops[0] == 35  # 5 + the long window of 30, not 5 + 10
+    assert w.stall_window == 30                     # what the one-line reason names
     # Far from feasible the short window still holds.
     w = SolveWatch(rule=rule, plateau=None)
     w.start(np.zeros(1), np.zeros(1))

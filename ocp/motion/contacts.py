@@ -58,6 +58,8 @@ from ..physics.skeleton import Skeleton
 #: still samples more than this above the lowest still sample do not measure
 #: the floor (a foot at rest for an instant in the air)
 FLOOR_BAND_M = 0.10
+#: stances whose middles are closer than this count as one for the floor
+STANCE_SPACING_S = 0.2
 #: at a frame where no contact point is at rest, the points near the floor
 #: slower than this × ``speed_m_s`` are on the ground (module doc)
 PIVOT_SPEED_FACTOR = 4.0
@@ -182,20 +184,36 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
 
 
 def _stances(t, lowest, limb, band: float, min_duration_s: float) -> tuple[tuple[float, float], ...]:
-    """(mid time, median height) of each run of frames whose lowest point
-    at rest is within the floor band and on one limb, lasting at least
+    """(mid time, median height) of each stance: a run of frames whose
+    lowest point at rest is within the floor band and on one limb, gaps
+    shorter than ``min_duration_s`` bridged (a frame not at rest, the other
+    foot lowest for an instant in double support), lasting at least
     ``min_duration_s``: where each stance meets the capture's floor."""
     ok = np.isfinite(lowest) & (lowest <= band)
-    out, start = [], None
-    for i in range(len(t) + 1):
-        same = i < len(t) and ok[i] and start is not None and limb[i] == limb[start]
-        if start is not None and not same:
-            if t[i - 1] - t[start] >= min_duration_s:
-                out.append((float(0.5 * (t[start] + t[i - 1])), float(np.median(lowest[start:i]))))
-            start = None
-        if i < len(t) and ok[i] and start is None:
-            start = i
-    return tuple(out)
+    out = []
+    for one in np.unique(limb[ok]):
+        mask = ok & (limb == one)
+        runs: list[tuple[int, int]] = []
+        for a, b in _runs(mask):
+            if runs and t[a] - t[runs[-1][1]] < min_duration_s:
+                runs[-1] = (runs[-1][0], b)
+            else:
+                runs.append((a, b))
+        for a, b in runs:
+            if t[b] - t[a] >= min_duration_s - 1e-9:
+                heights = lowest[a:b + 1][mask[a:b + 1]]
+                out.append((float(0.5 * (t[a] + t[b])), float(np.median(heights))))
+    out.sort()
+    # Knots closer than STANCE_SPACING_S (two feet down together) merge: a
+    # floor does not change that fast, and close knots of slightly different
+    # heights would put a steep step into the shift.
+    merged: list[list[float]] = []                  # [time sum, height sum, count]
+    for tm, h in out:
+        if merged and tm - merged[-1][0] / merged[-1][2] < STANCE_SPACING_S:
+            merged[-1] = [merged[-1][0] + tm, merged[-1][1] + h, merged[-1][2] + 1]
+        else:
+            merged.append([tm, h, 1])
+    return tuple((ts / n, hs / n) for ts, hs, n in merged)
 
 
 def _velocities(pos: np.ndarray, t: np.ndarray) -> np.ndarray:

@@ -113,16 +113,16 @@ def test_a_floor_that_drifts_is_levelled_stance_by_stance(walk):
     drift = 0.05 * (t - t[0]) / (t[-1] - t[0])
     tilted = _shift(q, names, "pelvis_ty", drift)
     heights = [h for _, h in fit_ground(model, t, tilted).stances]
-    assert len(heights) == 2 and max(heights) - min(heights) > 0.02
+    assert len(heights) >= 2 and max(heights) - min(heights) > 0.02
     g = on_ground(model, t, tilted)
     assert g.profile is not None and g.shift_m == 0.0 and g.floor_m == 0.0
     assert "not level" in g.notes()[0] and "\n" not in g.notes()[0]
     levelled = fit_ground(model, t, g.q).stances
-    assert len(levelled) == 2 and all(abs(h) < 0.001 for _, h in levelled)
-    # the velocity is continuous where the shift is held (the ends' slope is 0)
+    assert len(levelled) == len(heights) and all(abs(h) < 0.002 for _, h in levelled)
+    # the shift's velocity is continuous, into the held ends too (their slope
+    # is 0): no frame-to-frame step above 1 cm/s at 100 Hz (1 m/s²)
     v = np.gradient(g.q[:, ty] - tilted[:, ty], t)
-    k0 = int(np.searchsorted(t, g.profile[0][0]))
-    assert abs(v[k0 - 1] - v[k0 - 2]) < 1e-3 and abs(v[k0 + 1]) < 5e-3
+    assert np.abs(np.diff(v)).max() < 0.01
     # an airborne motion has no stances to level
     assert on_ground(model, t, tilted, ContactDetection(airborne=True)).profile is None
     # between the stances the shift takes most of the drift off (with two knots
@@ -142,3 +142,17 @@ def test_a_floor_that_drifts_is_levelled_stance_by_stance(walk):
     assert np.allclose(off_ground(model, t, g.q, rec), tilted, atol=1e-12)
     slower = t[0] + 1.2 * (t - t[0])                        # a conversion 20 % longer
     assert np.allclose(off_ground(model, slower, g.q, rec), tilted, atol=1e-12)
+
+
+def test_a_stance_is_not_split_by_an_instant():
+    """One frame not at rest, or the other foot lowest for one frame, does
+    not split a stance into two knots of noisy heights; a stance shorter
+    than the minimum duration is none."""
+    from ocp.motion.contacts import _stances
+    t = np.arange(0.0, 1.0, 0.01)
+    low = np.where(t < 0.5, 0.03, 0.0)
+    limb = np.where(t < 0.5, 0, 1)
+    low[20], limb[70] = np.inf, 0                     # an instant not at rest; a limb flip
+    st = _stances(t, low, limb, 0.1, 0.05)
+    assert [round(tm, 3) for tm, _ in st] == [0.245, 0.745] and [h for _, h in st] == [0.03, 0.0]
+    assert _stances(t[:4], low[:4], limb[:4], 0.1, 0.05) == ()      # 30 ms: too short

@@ -26,7 +26,7 @@ from .options import SolverOptions
 from .report import build_solution
 from .solution import Solution
 from .transcription import BSplineCollocation
-from .watch import PLATEAU_FLOOR, PlateauRule, SolveWatch, WatchCallback, left_over
+from .watch import PLATEAU_FLOOR, PlateauRule, SolveWatch, StallRule, WatchCallback, left_over
 
 #: IPOPT's two, and the watch's feasible plateau (ocp.convert.watch.PlateauRule).
 _SUCCESS = {"Solve_Succeeded", "Solved_To_Acceptable_Level", "Feasible_Objective_Plateau"}
@@ -94,7 +94,8 @@ class IpoptSolver:
             ipopt["mumps_pivot_order"] = 0
         # Ctrl-C / SIGTERM, and a solve that has stalled, stop IPOPT through
         # this callback (ocp.convert.watch; CasADi does not own it: keep it).
-        self.watch = SolveWatch(plateau=PlateauRule(floor=PLATEAU_FLOOR[tr.problem.options.objective]))
+        floor = PLATEAU_FLOOR[tr.problem.options.objective]
+        self.watch = SolveWatch(rule=StallRule(floor=floor), plateau=PlateauRule(floor=floor))
         self._stop = WatchCallback(self.watch, nlp["x"].numel(), nlp["g"].numel(), nlp["p"].numel())
         opts = {"ipopt": ipopt, "print_time": False, "error_on_fail": False,
                 "iteration_callback": self._stop}

@@ -47,6 +47,8 @@ class StallRule:
     feasible_violation: float = 1e-4     # below this the solve is feasible: only the objective counts
     near_factor: float = 10.0
     near_window: int = 120
+    #: objectives below this are judged against it (PLATEAU_FLOOR, as for the plateau)
+    floor: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -158,10 +160,10 @@ class SolveWatch:
                 return False
             f0 = min(it.objective for it in before if it.violation <= r.feasible_violation)
             f1 = min(it.objective for it in recent)
-            return f1 > f0 - r.objective_drop * max(abs(f0), 1.0)
+            return f1 > f0 - r.objective_drop * max(abs(f0), r.floor)
         f0 = min(it.objective for it in before)
         f1 = min(it.objective for it in recent)
-        return v1 > v0 / r.factor and f1 > f0 - r.objective_drop * max(abs(f0), 1.0)
+        return v1 > v0 / r.factor and f1 > f0 - r.objective_drop * max(abs(f0), r.floor)
 
     def reason(self, tr, x: np.ndarray) -> str:
         """One line: why the solve stopped, and what was left at ``x``."""

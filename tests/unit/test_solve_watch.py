@@ -1,7 +1,9 @@
 """The solve watch's stall rule on iterate histories (ocp.convert.watch)."""
 import numpy as np
 
-from ocp.convert.watch import PlateauRule, SolveWatch, StallRule
+from ocp.convert.ipopt import IpoptSolver
+from ocp.convert.watch import PLATEAU_FLOOR, PlateauRule, SolveWatch, StallRule
+from tests.analytic.test_nlp_derivatives import small_problem  # the NLP tests' small problem
 
 RULE = StallRule(window=10, min_iterations=15, factor=2.0, objective_drop=0.02)
 
@@ -77,3 +79,10 @@ def test_a_small_objective_is_judged_against_the_floor():
         return next((k for k, fk in enumerate(f) if w.observe(fk, np.array([1e-6]))), -1)
     assert stop(1.0) == 8                                # the tracking floor: stopped at once
     assert stop(1e-12) == -1                             # the paper floor: still falling
+
+
+def test_the_solver_judges_its_objective_against_the_objectives_floor():
+    """IpoptSolver gives both rules the floor of its objective."""
+    for objective in ("tracking", "paper"):
+        w = IpoptSolver(small_problem(objective=objective)).watch
+        assert w.rule.floor == w.plateau.floor == PLATEAU_FLOOR[objective]

@@ -10,6 +10,7 @@ from ocp.blas_threads import pin_before_numpy
 pin_before_numpy()
 
 import argparse  # noqa: E402
+import compileall  # noqa: E402
 import inspect  # noqa: E402
 import json  # noqa: E402
 import math  # noqa: E402
@@ -185,13 +186,20 @@ def main(argv=None) -> int:
     default = "quick.json" if args.quick else ("partial.json" if args.only else "latest.json")
     out_path = args.out or str(PROJECT / "results" / "bench" / default)
     names = args.only or list(sections)
+    # Whole-process timings (peers, real captures) start ocp from its
+    # bytecode, as an installed package does (pip compiles what it
+    # installs; OpenSim's Python is installed compiled).  An editable
+    # install under PYTHONDONTWRITEBYTECODE would otherwise re-compile every
+    # module at every start: about 0.3 s of each run.
+    bytecode = compileall.compile_dir(str(PROJECT / "ocp"), quiet=1)
     doc = {
         "started": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         "quick": args.quick, "sections_run": names, "complete": False,
         "machine": {"cpus": os.cpu_count(), "platform": platform.platform(), "python": platform.python_version(),
                     "casadi": casadi.__version__, "commit": _git_commit(),
                     "OPENBLAS_NUM_THREADS": os.environ.get("OPENBLAS_NUM_THREADS"),
-                    "load_average_start": list(os.getloadavg())},
+                    "load_average_start": list(os.getloadavg()),
+                    "ocp_bytecode_compiled": bool(bytecode)},
         "results": {}, "errors": {},
     }
     print(f"ocp benchmarks{' (quick)' if args.quick else ''} — {doc['started']}, {os.cpu_count()} cpus, "

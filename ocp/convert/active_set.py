@@ -35,7 +35,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import lsq_linear
 
 FREE, LOWER, UPPER = 0, -1, 1
 PDAS_STEPS = 3           # primal–dual active-set steps before BVLS's safe loops
@@ -220,6 +219,7 @@ class WarmBoundedLeastSquares:
 
     def _bvls_point(self, r0, M, c2, columns, tol: float = 1e-10) -> tuple[np.ndarray, np.ndarray]:
         """SciPy's BVLS from scratch for one point (the last resort)."""
+        from scipy.optimize import lsq_linear  # start-up: scipy.optimize only for the last resort
         nz = M.shape[1]
         z_all = np.zeros(nz)
         state = np.full(nz, LOWER, np.int8)                   # absent variables: at 0, their lower bound

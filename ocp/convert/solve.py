@@ -11,7 +11,6 @@ from dataclasses import replace
 
 from ..model.types import Model
 from ..motion.bspline import fit_trajectory
-from .bfgs import BfgsSolver
 from .ipopt import IpoptSolver, Solved, WarmStart
 from .options import ConversionOptions, MuscleOptions, TranscriptionOptions
 from .problem import ConversionProblem
@@ -71,6 +70,7 @@ def solve_problem(problem: ConversionProblem, *, initialize: str | None = None, 
     ``events``: where IPOPT's output goes (:class:`~ocp.io.solver_log.SolverEvents`)."""
     tr = BSplineCollocation(problem)
     if problem.options.solver.method == "bfgs":
+        from .bfgs import BfgsSolver  # start-up: the paper's BFGS (scipy.optimize) only when asked
         return BfgsSolver(tr).solve(), tr
     solved = solve_from_start(IpoptSolver(tr, events=events), initialize=initialize)
     return solved.solution, tr

@@ -20,7 +20,6 @@ from typing import Sequence
 
 import numpy as np
 from numpy.polynomial.legendre import leggauss
-from scipy.interpolate import BSpline
 
 from ..errors import MotionError
 
@@ -47,13 +46,7 @@ class BSplineBasis:
     def matrix(self, s: Sequence[float], derivative: int = 0) -> np.ndarray:
         """Basis values (or their s-derivatives) at s: shape (len(s), n_coefficients)."""
         s = np.clip(np.asarray(s, float).ravel(), 0.0, 1.0)
-        eye = np.eye(self.n_coefficients)
-        spline = BSpline(self.knots, eye, self.degree, extrapolate=False)
-        if derivative:
-            spline = spline.derivative(derivative)
-        out = spline(s)
-        out[np.isnan(out)] = 0.0
-        return out
+        return basis_matrix(self.knots, self.degree, s, derivative)
 
     def collocation(self, per_span: int) -> tuple[np.ndarray, np.ndarray]:
         """Gauss–Legendre points and weights, ``per_span`` in every span; the
@@ -64,6 +57,43 @@ class BSplineBasis:
         pts = (edges[:-1, None] + 0.5 * h[:, None] * (x[None, :] + 1.0)).ravel()
         wts = (0.5 * h[:, None] * w[None, :]).ravel()
         return pts, wts
+
+
+def basis_matrix(knots: np.ndarray, degree: int, s: np.ndarray, derivative: int = 0) -> np.ndarray:
+    """Every basis function of the knot vector (or its ``derivative``-th
+    derivative) at the points s inside [knots[0], knots[-1]]: Cox–de Boor
+    up to degree − derivative, then the derivative recurrence
+    N⁽ᵈ⁾ᵢ,ₖ = k (N⁽ᵈ⁻¹⁾ᵢ,ₖ₋₁ / (tᵢ₊ₖ − tᵢ) − N⁽ᵈ⁻¹⁾ᵢ₊₁,ₖ₋₁ / (tᵢ₊ₖ₊₁ − tᵢ₊₁))
+    (de Boor, A Practical Guide to Splines, ch. X), with 0/0 taken as 0 at
+    repeated knots.  Its own code rather than SciPy's BSpline: the one use
+    of scipy.interpolate on a conversion's path, whose import costs a
+    quarter of a second of every run's start-up.  A point on the last knot
+    belongs to the last non-empty span (the curve's end value)."""
+    t = np.asarray(knots, float)
+    n_coef = t.size - degree - 1
+    if derivative > degree:
+        return np.zeros((s.size, n_coef))
+    span = np.searchsorted(t, s, side="right") - 1
+    last = int(np.flatnonzero(t[1:] > t[:-1])[-1])          # the last non-empty span
+    span = np.clip(span, 0, last)
+    B = np.zeros((s.size, t.size - 1))
+    B[np.arange(s.size), span] = 1.0
+    x = s[:, None]
+    for k in range(1, degree - derivative + 1):               # values, degree k
+        n = t.size - k - 1
+        left, right = _ratio(t[:n], t[k:k + n]), _ratio(t[1:n + 1], t[k + 1:k + 1 + n])
+        B = (x - t[:n]) * left * B[:, :n] + (t[k + 1:k + 1 + n] - x) * right * B[:, 1:n + 1]
+    for k in range(degree - derivative + 1, degree + 1):      # derivatives, degree k
+        n = t.size - k - 1
+        left, right = _ratio(t[:n], t[k:k + n]), _ratio(t[1:n + 1], t[k + 1:k + 1 + n])
+        B = k * (left * B[:, :n] - right * B[:, 1:n + 1])
+    return B
+
+
+def _ratio(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """1 / (hi − lo), 0 where the knots coincide."""
+    h = hi - lo
+    return np.divide(1.0, h, out=np.zeros_like(h), where=h > 0)
 
 
 @dataclass(frozen=True)

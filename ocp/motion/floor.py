@@ -20,7 +20,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import PchipInterpolator
 
 from ..errors import MotionError
 from ..model.rotations import xyz_matrix
@@ -52,6 +51,7 @@ def shift_at(profile, times) -> np.ndarray:
     if len(tk) == 1:
         return np.full(len(t), sk[0])
     pad = max(tk[-1] - tk[0], 1.0)
+    from scipy.interpolate import PchipInterpolator  # start-up: only for a floor that is not level
     return PchipInterpolator(np.r_[tk[0] - pad, tk, tk[-1] + pad], np.r_[sk[0], sk, sk[-1]])(t)
 
 

@@ -17,7 +17,6 @@ from typing import Sequence
 
 import casadi as ca
 import numpy as np
-from scipy.spatial import ConvexHull, QhullError
 
 from .dynamics import Load, ground_wrench_expr
 from .skeleton import Skeleton
@@ -51,14 +50,36 @@ def support_polygon(points_xz: np.ndarray) -> np.ndarray:
     pts = np.asarray(points_xz, float).reshape(-1, 2)
     if len(pts) < 3:
         return pts
-    try:
-        hull = ConvexHull(pts)
-    except QhullError:  # collinear: keep the two extremes
+    hull = _convex_hull(pts)
+    if len(hull) < 3:  # collinear: keep the two extremes
         d = pts - pts.mean(axis=0)
         axis = np.linalg.svd(d, full_matrices=False)[2][0]
         t = d @ axis
         return pts[[int(np.argmin(t)), int(np.argmax(t))]]
-    return pts[hull.vertices]
+    return pts[hull]
+
+
+def _convex_hull(pts: np.ndarray) -> list[int]:
+    """Indices of the hull's corners, counter-clockwise (Andrew's monotone
+    chain; collinear points on an edge are not corners).  A few contact
+    points a frame: its own loop is cheaper than importing scipy.spatial."""
+    order = np.lexsort((pts[:, 1], pts[:, 0]))
+    scale = max(float(np.ptp(pts, axis=0).max()), 1e-300)
+
+    def turn(o, a, b) -> float:
+        return ((pts[a, 0] - pts[o, 0]) * (pts[b, 1] - pts[o, 1])
+                - (pts[a, 1] - pts[o, 1]) * (pts[b, 0] - pts[o, 0]))
+
+    def chain(idx) -> list[int]:
+        out: list[int] = []
+        for k in idx:
+            while len(out) >= 2 and turn(out[-2], out[-1], k) <= 1e-12 * scale ** 2:
+                out.pop()
+            out.append(int(k))
+        return out
+
+    lower, upper = chain(order), chain(order[::-1])
+    return lower[:-1] + upper[:-1]
 
 
 def distance_outside(point_xz: Sequence[float], polygon: np.ndarray) -> float:

@@ -50,6 +50,25 @@ def test_support_polygon_and_distance():
     assert distance_outside([-0.03, 0.14], hull) == pytest.approx(0.05)
 
 
+def test_support_polygon_is_scipys_hull_counter_clockwise():
+    """ocp's own monotone chain against Qhull (scipy.spatial), on random
+    contact sets with repeated points: the same corners, counter-clockwise;
+    collinear sets keep their two extremes."""
+    from scipy.spatial import ConvexHull
+    rng = np.random.default_rng(3)
+    for trial in range(200):
+        n = int(rng.integers(3, 12))
+        pts = rng.normal(size=(n, 2)) * rng.uniform(0.01, 1.0)
+        if trial % 4 == 0:
+            pts[: n // 2] = pts[0]
+        hull = support_polygon(pts)
+        assert {tuple(p) for p in hull} == {tuple(p) for p in pts[ConvexHull(pts).vertices]}
+        x, z = hull[:, 0], hull[:, 1]
+        assert np.sum(x * np.roll(z, -1) - np.roll(x, -1) * z) > 0
+    line = np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 2.0], [0.5, 0.5]])
+    assert {tuple(p) for p in support_polygon(line)} == {(0.0, 0.0), (2.0, 2.0)}
+
+
 def test_zmp_symbolic():
     F = ca.SX.sym("F", 3)
     M = ca.SX.sym("M", 3)

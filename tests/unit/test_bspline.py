@@ -64,3 +64,20 @@ def test_the_transcription_spline_is_a_6_hz_low_pass():
     assert gain(4.0) > 0.99 and gain(5.0) > 0.95
     assert 0.7 < gain(6.0) < 0.9 and 0.5 < gain(6.5) < 0.7
     assert gain(8.0) < 0.15
+
+
+@pytest.mark.parametrize("spans,degree", [(1, 3), (5, 3), (17, 3), (4, 1), (6, 2), (7, 5)])
+def test_basis_matches_scipys_bspline_with_every_derivative(spans, degree):
+    """The basis is ocp's own Cox–de Boor (no scipy.interpolate on a
+    conversion's start-up); SciPy's BSpline is the reference, at random
+    points, on every knot and at both ends, for every derivative."""
+    from scipy.interpolate import BSpline
+    b = BSplineBasis(spans, degree)
+    s = np.concatenate([np.random.default_rng(spans).uniform(0, 1, 100), np.linspace(0, 1, spans + 1)])
+    for d in range(degree + 2):
+        ref = BSpline(b.knots, np.eye(b.n_coefficients), degree, extrapolate=False)
+        expected = ref.derivative(d)(s) if 0 < d <= degree else ref(s) if d == 0 else np.zeros((s.size, b.n_coefficients))
+        expected[np.isnan(expected)] = 0.0
+        got = b.matrix(s, d)
+        assert got.shape == expected.shape
+        assert np.abs(got - expected).max() <= 1e-12 * max(1.0, np.abs(expected).max())

@@ -5,7 +5,6 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
-import scipy.linalg
 
 from .base import PointConstraint
 
@@ -57,6 +56,7 @@ class Footprints(PointConstraint):
         by = {c.name: c for c in tr.model.contact_points}
         pos = ca.vertcat(*[sk.point_position(poses, by[n].body, by[n].location) for n in tr.contact_points])
         jac = ca.Function("contact_jacobian", [q], [ca.jacobian(pos, q)])
+        import scipy.linalg  # start-up: its QR with pivoting only where footprints are held
         chosen: dict[tuple, list[tuple[int, int]]] = {}
         held = self.held_points(tr)
         for j in range(tr.N):

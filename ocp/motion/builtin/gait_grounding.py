@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import casadi as ca
 import numpy as np
-from scipy.spatial import ConvexHull, QhullError
 
 from ...model.types import Model
 from ...numerics.least_squares import solve_least_squares
@@ -55,6 +54,7 @@ def _support_residuals(gait: Gait, zmp, FP, active: list[list[int]], fp_values: 
     hull, and in what order, is read off ``fp_values`` (a first solution).
     With two vertices the support is a segment: the ZMP sits on its line,
     within the margin of its ends."""
+    from scipy.spatial import ConvexHull, QhullError  # start-up: built-in walks only
     w, m = np.sqrt(gait.zmp_weight), gait.zmp_margin_m
     out = []
     for j, ks in enumerate(active):

@@ -6,7 +6,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from ...model.types import Model
 
@@ -53,6 +52,7 @@ def stand(t):
 
 def keyframe_curves(recipe: Recipe, model: Model, times: np.ndarray):
     coords = model.independent_coordinates
+    from scipy.interpolate import CubicSpline  # start-up: built-in motions only (file conversions skip it)
     target = np.zeros((len(times), len(coords)))
     weight = np.zeros(len(coords))
     for i, c in enumerate(coords):

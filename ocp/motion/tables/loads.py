@@ -6,9 +6,9 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from ...errors import MotionError
+from ...numerics.natural_spline import NaturalSpline
 from .common import missing_message
 from .coordinates import CoordinateTable
 
@@ -82,14 +82,14 @@ class ExternalLoads:
                           source=self.source)
 
     @cached_property
-    def _spline(self) -> CubicSpline:
+    def _spline(self) -> NaturalSpline:
         t = self.data.time
         if t.size < 2 or np.any(np.diff(t) <= 0):
             bad = np.flatnonzero(np.diff(t) <= 0)
             where = f"time {t[bad[0] + 1]:.6g} s" if bad.size else None
             raise MotionError("force data need at least 2 rows with strictly increasing time "
                               "to be interpolated", source=self.data.source, where=where)
-        return CubicSpline(t, self.data.data, axis=0, bc_type="natural")
+        return NaturalSpline(t, self.data.data)
 
     def evaluate(self, times) -> dict[str, AppliedLoad]:
         """Each applied force at ``times`` (1-D, seconds), by OpenSim's rule.

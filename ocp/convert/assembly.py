@@ -51,10 +51,10 @@ def objective_density(pt, goals) -> ca.SX:
 def point_functions(tr, goals=None, *, hessian: str | None = None, only_hessian: bool = False) -> dict:
     """One point's g (all rows of every constraint), φ and their derivatives,
     as SX Functions of (y, pp); ``goals`` defaults to the problem's,
-    ``hessian`` ("exact" or "gauss-newton") to the solver options'.
+    ``hessian`` ("exact" or "gauss-newton") to the one the options start with.
     ``only_hessian``: the Hessian block alone."""
     goals = tr.goals if goals is None else goals
-    hessian = hessian or tr.problem.options.solver.hessian
+    hessian = hessian or tr.problem.options.first_hessian
     y, pp = tr.space.symbols()
     pt = tr.space.point(y, pp)
     g = ca.vertcat(*[c.rows(pt) for c in tr.constraints])
@@ -225,12 +225,13 @@ def _hessian_of_lagrangian(tr, point_H, x, p, parts, Y, PP, S, sel, ng, f_end, g
                        ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
 
 
-def gauss_newton_hessian(tr) -> ca.Function:
-    """hess_lag with the Gauss–Newton Hessian (the dynamics rows'
-    curvature dropped; ocp.convert.options.SolverOptions.hessian) of the
-    NLP ``tr.nlp``, whatever Hessian its options name: a warm-started
-    re-solve can use it (ocp.convert.ipopt.IpoptSolver, ``warm_hessian``)."""
-    pw = point_functions(tr, hessian="gauss-newton", only_hessian=True)
+def lagrangian_hessian(tr, hessian: str) -> ca.Function:
+    """hess_lag with the ``hessian`` ("exact", or "gauss-newton": the
+    dynamics rows' curvature dropped; ocp.convert.options.SolverOptions.hessian)
+    of the NLP ``tr.nlp``, whatever Hessian its options name: a warm-started
+    re-solve can use another (ocp.convert.ipopt.IpoptSolver, ``warm_hessian``),
+    and the exact Hessian continues a Gauss–Newton solve that did not converge."""
+    pw = point_functions(tr, hessian=hessian, only_hessian=True)
     x = ca.MX.sym("x", tr.layout.n)
     p = ca.MX.sym("p", tr.p_layout.n)
     Y, PP, parts = tr.x_local_vectors(x, p)

@@ -1,4 +1,4 @@
-"""Solve a B-spline collocation NLP with IPOPT (exact or limited-memory Hessian).
+"""Solve a B-spline collocation NLP with IPOPT (Gauss–Newton, exact or limited-memory Hessian).
 
 A :class:`IpoptSolver` is built once per transcription (building and, with
 ``jit``, compiling the derivative functions is the expensive part) and can
@@ -19,10 +19,10 @@ import numpy as np
 from ..blas_threads import pin_casadi_blas
 from ..io import signals
 from ..io.solver_log import TABLE_PRINT_LEVEL, SolverEvents, captured
-from .assembly import gauss_newton_hessian
+from .assembly import lagrangian_hessian
 from .closing_forces import ClosingForces
 from .held import pointwise_applies, polish_forces
-from .options import SolverOptions
+from .options import SolverOptions, resolved_hessian
 from .report import build_solution
 from .solution import Solution
 from .transcription import BSplineCollocation
@@ -30,6 +30,8 @@ from .watch import PLATEAU_FLOOR, PlateauRule, SolveWatch, StallRule, WatchCallb
 
 #: IPOPT's two, and the watch's feasible plateau (ocp.convert.watch.PlateauRule).
 _SUCCESS = {"Solve_Succeeded", "Solved_To_Acceptable_Level", "Feasible_Objective_Plateau"}
+#: The options' own limits: a solve they stopped is not continued.
+_LIMITS = {"Maximum_Iterations_Exceeded", "Maximum_WallTime_Exceeded", "Maximum_CpuTime_Exceeded"}
 START_MU_MAX = 1e-4   # IPOPT's mu_max for solves from a given start (see IpoptSolver)
 
 
@@ -46,9 +48,27 @@ class Solved(NamedTuple):
     warm: WarmStart
 
 
+class _Phase(NamedTuple):
+    """One IPOPT call: its output, statistics, status (the watch's verdict
+    where it stopped IPOPT), wall time, the Hessian it used and its
+    iterates (wall s from the phase's start, objective, largest violation)."""
+    out: dict
+    stats: dict
+    status: str
+    wall_s: float
+    hessian: str
+    history: list
+
+
 class IpoptSolver:
-    """``warm_hessian`` "gauss-newton": the warm-started solves (those given
-    multipliers) use the Gauss–Newton Hessian (:func:`.assembly.gauss_newton_hessian`)
+    """The options' Hessian "auto" (the default, tracking objective): each
+    solve of the motion runs with the Gauss–Newton Hessian, and one that
+    does not converge is continued from its last point and multipliers
+    with the exact Hessian (built the first time it is needed); the
+    solution's ``stats["hessian_phases"]`` then lists both.
+
+    ``warm_hessian`` "gauss-newton": the warm-started solves (those given
+    multipliers) use the Gauss–Newton Hessian (:func:`.assembly.lagrangian_hessian`)
     where the options ask for the exact one — the same NLP and the same
     solutions to the tolerance, each iteration cheaper (a fatigue series'
     re-solves; measured in docs/fatigue.md).  Ignored unless the options'
@@ -68,6 +88,9 @@ class IpoptSolver:
         pin_casadi_blas()
         nlp = tr.nlp
         o = self.options
+        objective = tr.problem.options.objective
+        self.hessian = resolved_hessian(o.hessian, objective)
+        self.continues_exact = o.hessian == "auto" and self.hessian == "gauss-newton"
         ipopt = {
             # Gauss–Newton is our own Hessian of the Lagrangian, given as "exact".
             "hessian_approximation": "limited-memory" if o.hessian == "limited-memory" else "exact",
@@ -94,8 +117,13 @@ class IpoptSolver:
             ipopt["mumps_pivot_order"] = 0
         # Ctrl-C / SIGTERM, and a solve that has stalled, stop IPOPT through
         # this callback (ocp.convert.watch; CasADi does not own it: keep it).
-        floor = PLATEAU_FLOOR[tr.problem.options.objective]
-        self.watch = SolveWatch(rule=StallRule(floor=floor), plateau=PlateauRule(floor=floor))
+        floor = PLATEAU_FLOOR[objective]
+        self._rule = StallRule(floor=floor)
+        # The first phase is judged by the same rule: a window of 30
+        # iterations handed the CMU kicks over to the exact Hessian while
+        # Gauss–Newton was still on its way (52.8 against 42.6 s; docs/conversion.md).
+        self._first_rule = self._rule
+        self.watch = SolveWatch(rule=self._rule, plateau=PlateauRule(floor=floor))
         self._stop = WatchCallback(self.watch, nlp["x"].numel(), nlp["g"].numel(), nlp["p"].numel())
         opts = {"ipopt": ipopt, "print_time": False, "error_on_fail": False,
                 "iteration_callback": self._stop}
@@ -121,11 +149,27 @@ class IpoptSolver:
                                      warm_start_slack_bound_push=1e-9,
                                      warm_start_slack_bound_frac=1e-9,
                                      warm_start_mult_bound_push=1e-9))
-        if warm_hessian == "gauss-newton" and o.hessian == "exact" and tr.problem.options.objective == "tracking":
-            warm["hess_lag"] = gauss_newton_hessian(tr)
+        self._problem, self._warm_options = problem, dict(warm)
+        self._warm_hessian = self.hessian
+        if warm_hessian == "gauss-newton" and self.hessian == "exact" and objective == "tracking":
+            warm["hess_lag"] = lagrangian_hessian(tr, "gauss-newton")
+            self._warm_hessian = "gauss-newton"
         self.warm_solver = ca.nlpsol("conversion_warm", "ipopt", problem, warm)
+        self._exact_solver = None
         self.build_s = time.perf_counter() - t0
         self._closing_forces: ClosingForces | None = None
+
+    @property
+    def exact_solver(self):
+        """The warm-started solver with the exact Hessian that continues an
+        unconverged Gauss–Newton solve (built on first use: most solves
+        never need it, and the exact Hessian's graph is the costliest to build)."""
+        if self._exact_solver is None:
+            t0 = time.perf_counter()
+            opts = dict(self._warm_options, hess_lag=lagrangian_hessian(self.tr, "exact"))
+            self._exact_solver = ca.nlpsol("conversion_exact", "ipopt", self._problem, opts)
+            self.build_s += time.perf_counter() - t0
+        return self._exact_solver
 
     @property
     def closing_forces(self) -> ClosingForces:
@@ -151,33 +195,41 @@ class IpoptSolver:
             args["lam_x0"] = warm.lam_x
             args["lam_g0"] = warm.lam_g
             solver = self.warm_solver
-        self.watch.start(lbg, ubg)
-        t0 = time.perf_counter()
         if title is None:
             title = ("the motion held" if fix_motion else "conversion") + (" (warm start)" if warm else "")
-        # a signal stops IPOPT, then raises Interrupted when leaving quiet()
-        with signals.quiet(), captured(self.events, title):
-            out = solver(**args)
-        wall = time.perf_counter() - t0
-        st = solver.stats()
-        status = str(st.get("return_status", "unknown"))
-        # the watch's own verdict when it stopped IPOPT (IPOPT says User_Requested_Stop)
-        status = {"stall": "Stalled", "plateau": "Feasible_Objective_Plateau"}.get(self.watch.stopped, status)
-        if self.events is not None:
-            self.events.solve_finished(status, int(st.get("iter_count", 0)))
+        first = self._warm_hessian if solver is self.warm_solver else self.hessian
+        phases = [self._ipopt(solver, args, lbg, ubg, title, self._first_rule, first)]
+        last = phases[0]
+        # The exact Hessian continues within what is left of the options'
+        # budget: a solve stopped by max_iterations or time_cap_s stays stopped.
+        left = int(self.options.max_iterations) - int(last.stats.get("iter_count", 0))
+        seconds = float(self.options.time_cap_s) - last.wall_s
+        if (self.continues_exact and not fix_motion and last.status not in _SUCCESS | _LIMITS
+                and left > 0 and seconds > 0 and np.all(np.isfinite(np.asarray(last.out["x"])))):
+            resume = dict(args, x0=last.out["x"], lam_x0=last.out["lam_x"], lam_g0=last.out["lam_g"])
+            phases.append(self._ipopt(self.exact_solver, resume, lbg, ubg,
+                                      f"{title}: the exact Hessian from the Gauss–Newton point",
+                                      self._rule, "exact", budget=(left, seconds)))
+            last = phases[-1]
+        out, status = last.out, last.status
+        wall = sum(ph.wall_s for ph in phases)
         stats = {
             "solve_wall_s": wall,
             "build_s": self.build_s,
             "compiled": list(tr.compile_log),
-            "iterations": int(st.get("iter_count", 0)),
-            "hessian": self.options.hessian,
+            "iterations": sum(int(ph.stats.get("iter_count", 0)) for ph in phases),
+            "hessian": first,
             "n_variables": int(tr.layout.n),
             "n_constraints": int(tr.nlp["g"].numel()),
         }
+        if len(phases) > 1:
+            stats["hessian_phases"] = [{"hessian": ph.hessian, "status": ph.status,
+                                        "iterations": int(ph.stats.get("iter_count", 0)),
+                                        "solve_wall_s": ph.wall_s} for ph in phases]
         for key in ("t_wall_total", "t_wall_nlp_f", "t_wall_nlp_g", "t_wall_nlp_grad_f",
                     "t_wall_nlp_jac_g", "t_wall_nlp_hess_l", "t_wall_callback_fun"):
-            if key in st:
-                stats[key] = float(st[key])
+            if any(key in ph.stats for ph in phases):
+                stats[key] = float(sum(ph.stats.get(key, 0.0) for ph in phases))
         evals = sum(v for k, v in stats.items() if k.startswith("t_wall_nlp"))
         stats["function_evaluation_s"] = evals
         stats["solver_internal_s"] = max(stats.get("t_wall_total", wall) - evals, 0.0)
@@ -189,11 +241,14 @@ class IpoptSolver:
         if status not in _SUCCESS and self.watch.stopped != "signal":
             # One line for the user: why, and what is left (ocp.convert.watch).
             last = self.watch.history[-1] if self.watch.history else None
-            stats["stop_reason"] = (self.watch.reason(tr, x) if self.watch.stopped else
+            stats["stop_reason"] = (self.watch.reason(tr, x) if self.watch.stopped == "stall" else
                                     f"{status} after {stats['iterations']} iterations; "
                                     f"{left_over(tr, x, last)}")
         # (wall s, objective, largest violation) per iteration, for the record
-        stats["history"] = [[it.wall_s, it.objective, it.violation] for it in self.watch.history]
+        stats["history"], offset = [], 0.0
+        for ph in phases:
+            stats["history"] += [[offset + w, f, v] for w, f, v in ph.history]
+            offset += ph.wall_s
         reported = x
         if not fix_motion and pointwise_applies(tr) and np.all(np.isfinite(x)):
             # The solved motion's own forces: each point's least squares (ocp.convert.held).
@@ -209,3 +264,26 @@ class IpoptSolver:
                              converged=status in _SUCCESS, iterations=stats["iterations"],
                              stats=stats, mode=mode or ("inverse" if fix_motion else "convert"))
         return Solved(sol, WarmStart(x, np.asarray(out["lam_x"]).ravel(), np.asarray(out["lam_g"]).ravel()))
+
+    def _ipopt(self, solver, args: dict, lbg, ubg, title: str, rule: StallRule, hessian: str, *,
+               budget: tuple[int, float] | None = None) -> _Phase:
+        """One IPOPT call under the watch's ``rule``; ``budget`` (iterations,
+        seconds) stops it earlier than its options would."""
+        self.watch.rule = rule
+        self.watch.start(lbg, ubg, iterations=budget[0] if budget else None,
+                         seconds=budget[1] if budget else None)
+        t0 = time.perf_counter()
+        # a signal stops IPOPT, then raises Interrupted when leaving quiet()
+        with signals.quiet(), captured(self.events, title):
+            out = solver(**args)
+        wall = time.perf_counter() - t0
+        st = solver.stats()
+        status = str(st.get("return_status", "unknown"))
+        # the watch's own verdict when it stopped IPOPT (IPOPT says User_Requested_Stop)
+        status = {"stall": "Stalled", "plateau": "Feasible_Objective_Plateau",
+                  "iterations": "Maximum_Iterations_Exceeded",
+                  "time": "Maximum_WallTime_Exceeded"}.get(self.watch.stopped, status)
+        if self.events is not None:
+            self.events.solve_finished(status, int(st.get("iter_count", 0)))
+        history = [[it.wall_s, it.objective, it.violation] for it in self.watch.history]
+        return _Phase(out, st, status, wall, hessian, history)

@@ -256,8 +256,15 @@ class ContactOptions:
 class SolverOptions:
     """method "ipopt" (one symbolic NLP) or "bfgs" (the paper's method).
 
-    hessian: "exact" (second derivatives of the SX graph), "limited-memory"
-        (IPOPT's L-BFGS), or "gauss-newton": the exact Hessian of the
+    hessian: "auto" (the default): "gauss-newton" for the tracking
+        objective, continued by "exact" from its last point and multipliers
+        when that solve does not converge; "exact" for the paper objective.
+        Gauss–Newton costs a sixth to a third of the exact Hessian's time
+        per iteration and, on the real captures measured, about as many
+        iterations, but it converges only linearly where the dynamics'
+        multipliers are large (docs/conversion.md, "The Hessian").  Or
+        "exact" (second derivatives of the SX graph), "limited-memory"
+        (IPOPT's L-BFGS), or "gauss-newton" alone: the exact Hessian of the
         objective and of the footprint rows, without the curvature of the
         dynamics rows.  It changes the Hessian only, not the NLP: a point it
         converges to satisfies the same KKT conditions.  Leaving out the
@@ -291,7 +298,7 @@ class SolverOptions:
     0 < cap ≤ 86400 s (a day); print_level 0 … 12.
     """
     method: Literal["ipopt", "bfgs"] = "ipopt"
-    hessian: Literal["exact", "limited-memory", "gauss-newton"] = "exact"
+    hessian: Literal["auto", "exact", "limited-memory", "gauss-newton"] = "auto"
     max_iterations: int = 500
     tolerance: float = 1e-6
     jit: bool = False
@@ -332,6 +339,13 @@ class ConversionOptions:
     goals: dict[str, float] = field(default_factory=dict)
     fatigue: MotionFatigueOptions | None = None
 
+    @property
+    def first_hessian(self) -> str:
+        """The Hessian a solve starts with: ``solver.hessian``, with "auto"
+        resolved by the objective (Gauss–Newton needs the tracking terms'
+        curvature)."""
+        return resolved_hessian(self.solver.hessian, self.objective)
+
     def __post_init__(self):
         for name, weight in self.goals.items():
             if name not in GOALS:
@@ -346,6 +360,14 @@ class ConversionOptions:
         if self.solver.method == "bfgs" and self.objective != "paper":
             raise ValueError("solver.method 'bfgs' (the paper's method) minimises the paper objective: "
                              "set objective: paper")
+
+
+def resolved_hessian(hessian: str, objective: str) -> str:
+    """``hessian`` with "auto" resolved: Gauss–Newton on the tracking
+    objective, exact on the paper's."""
+    if hessian != "auto":
+        return hessian
+    return "gauss-newton" if objective == "tracking" else "exact"
 
 
 def load_options(path, *, defaults: ConversionOptions | None = None) -> ConversionOptions:

@@ -94,16 +94,21 @@ class SolveWatch:
     rule: StallRule = field(default_factory=StallRule)
     plateau: PlateauRule | None = field(default_factory=PlateauRule)
     history: list = field(default_factory=list)
-    stopped: str | None = None           # "signal", "stall", "plateau" or None
+    stopped: str | None = None           # "signal", "stall", "plateau", "iterations", "time" or None
     stall_window: int = 0                # the window that judged the stall
+    #: what is left of the solve's budget (a continued solve's second
+    #: phase: the options' max_iterations and time_cap_s less the first's)
+    iteration_budget: int | None = None
+    time_budget_s: float | None = None
     _lbg: np.ndarray = field(default=None, repr=False)
     _ubg: np.ndarray = field(default=None, repr=False)
     _t0: float = 0.0
 
-    def start(self, lbg, ubg) -> None:
+    def start(self, lbg, ubg, *, iterations: int | None = None, seconds: float | None = None) -> None:
         self._lbg, self._ubg = np.asarray(lbg, float), np.asarray(ubg, float)
         self.history = []
         self.stopped = None
+        self.iteration_budget, self.time_budget_s = iterations, seconds
         self._t0 = time.perf_counter()
 
     def observe(self, f: float, g: np.ndarray) -> int:
@@ -118,6 +123,12 @@ class SolveWatch:
         viol = float(over[worst]) if over.size else 0.0
         wall = time.perf_counter() - self._t0
         self.history.append(Iterate(len(self.history), wall, float(f), viol, worst))
+        if self.iteration_budget is not None and len(self.history) > self.iteration_budget:
+            self.stopped = "iterations"          # history[0] is the start: budget iterations done
+            return 1
+        if self.time_budget_s is not None and wall >= self.time_budget_s:
+            self.stopped = "time"
+            return 1
         if self._on_plateau():
             self.stopped = "plateau"
             return 1

@@ -1,5 +1,7 @@
-# IPOPT with the Gauss–Newton Hessian: the exact Hessian of the objective and
-# of the footprint rows, without the dynamics rows' curvature (their
-# multipliers vanish with τ_ext).  About twice as fast as the exact Hessian on
-# the front kick; same solutions.  Tracking objective only.
+# IPOPT with the Gauss–Newton Hessian alone: the exact Hessian of the
+# objective and of the footprint rows, without the dynamics rows' curvature.
+# The NLP is the same; where the dynamics' multipliers are large (a motion
+# the body cannot perform) it converges only linearly, and unlike the
+# default ("auto") no exact Hessian takes over when it stalls
+# (docs/conversion.md, "Solve").  Tracking objective only.
 solver: {hessian: gauss-newton}

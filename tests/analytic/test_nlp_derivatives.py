@@ -5,7 +5,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from ocp.convert.options import ContactOptions, ConversionOptions, MuscleOptions
+from ocp.convert.options import ContactOptions, ConversionOptions, MuscleOptions, SolverOptions
 from ocp.convert.problem import ContactPhase, ConversionProblem
 from ocp.convert.transcription import BSplineCollocation
 from ocp.model.types import (ContactPoint, CoordinateActuator, GeometryPath, Muscle, PathPoint)
@@ -29,8 +29,10 @@ def small_problem(footprints="fixed", objective="tracking", activation_dynamics=
     t = np.linspace(0, 0.6, 31)
     q = 0.2 * np.sin(np.outer(t, np.arange(1, 11)) * 2.0) + 0.05
     cap = fit_trajectory(t, q, model.independent_coordinates, n_spans=4)
+    # The exact Hessian: these tests compare the NLP's exact derivatives with CasADi's own.
     opts = ConversionOptions(objective=objective, contact=ContactOptions(footprints=footprints),
-                             muscles=MuscleOptions(activation_dynamics=activation_dynamics), fatigue=fatigue)
+                             muscles=MuscleOptions(activation_dynamics=activation_dynamics), fatigue=fatigue,
+                             solver=SolverOptions(hessian="exact"))
     phases = (ContactPhase("heel", 0.0, 0.6, (0.1, 0.0, 0.05)), ContactPhase("toe", 0.3, 1.0, (0.2, 0.0, 0.0), toe_slides))
     return BSplineCollocation(ConversionProblem(model, cap, contacts=phases, options=opts), points=points)
 
@@ -90,9 +92,6 @@ def test_gauss_newton_hessian_is_the_exact_one_without_the_dynamics_curvature():
     """hessian: gauss-newton: the Hessian of the Lagrangian with the
     dynamics rows' multipliers set to zero — the objective's and the
     footprint rows' curvature exactly, at any multipliers."""
-    import dataclasses
-
-    from ocp.convert.options import SolverOptions
     tr0 = small_problem("fixed", "tracking")
     opts = dataclasses.replace(tr0.problem.options, solver=SolverOptions(hessian="gauss-newton"))
     tr = BSplineCollocation(dataclasses.replace(tr0.problem, options=opts))
@@ -121,13 +120,10 @@ def test_gauss_newton_hessian_is_the_exact_one_without_the_dynamics_curvature():
 
 @pytest.mark.parametrize("fatigue", [None, FATIGUE])
 def test_the_warm_solves_gauss_newton_hessian_is_the_gauss_newton_problems(fatigue):
-    """The series' warm re-solves use ``gauss_newton_hessian(tr)`` of the exact
+    """The series' warm re-solves use ``lagrangian_hessian(tr, "gauss-newton")`` of the exact
     problem: the same function as the Hessian a Gauss–Newton problem
     assembles for itself."""
-    import dataclasses
-
-    from ocp.convert.assembly import gauss_newton_hessian
-    from ocp.convert.options import SolverOptions
+    from ocp.convert.assembly import lagrangian_hessian
     tr = small_problem("fixed", "tracking", fatigue=fatigue)
     opts = dataclasses.replace(tr.problem.options, solver=SolverOptions(hessian="gauss-newton"))
     gn = BSplineCollocation(dataclasses.replace(tr.problem, options=opts))
@@ -135,7 +131,7 @@ def test_the_warm_solves_gauss_newton_hessian_is_the_gauss_newton_problems(fatig
     xv = tr.initial_guess() + 0.05 * rng.standard_normal(tr.layout.n)
     pv = tr.parameters()
     lg = rng.standard_normal(tr.nlp["g"].numel())
-    H = np.asarray(ca.densify(gauss_newton_hessian(tr)(xv, pv, 0.7, lg)))
+    H = np.asarray(ca.densify(lagrangian_hessian(tr, "gauss-newton")(xv, pv, 0.7, lg)))
     H_gn = np.asarray(ca.densify(gn.nlp["derivatives"]["hess_lag"](xv, pv, 0.7, lg)))
     H_exact = np.asarray(ca.densify(tr.nlp["derivatives"]["hess_lag"](xv, pv, 0.7, lg)))
     assert np.allclose(H, H_gn, rtol=1e-12, atol=1e-12)

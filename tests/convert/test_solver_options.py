@@ -29,7 +29,7 @@ def _settled_deg(sol):
 
 @pytest.fixture(scope="module")
 def exact():
-    sol, _ = solve_problem(_hold(SolverOptions()))
+    sol, _ = solve_problem(_hold(SolverOptions(hessian="exact")))
     assert sol.converged, sol.status
     np.testing.assert_allclose(_settled_deg(sol), np.degrees(max_holdable_angle()), atol=0.3)
     return sol
@@ -53,7 +53,7 @@ def test_limited_memory_returns_a_feasible_swing_unchanged():
 
 @pytest.mark.skipif(shutil.which("gcc") is None and shutil.which("cc") is None, reason="no C compiler")
 def test_jit_compiled_functions_give_the_same_solution(exact):
-    sol, _ = solve_problem(_hold(SolverOptions(jit=True)))
+    sol, _ = solve_problem(_hold(SolverOptions(hessian="exact", jit=True)))
     assert sol.converged, sol.status
     assert sol.iterations == exact.iterations
     np.testing.assert_allclose(sol.q, exact.q, atol=1e-8)
@@ -66,8 +66,8 @@ def test_compiled_blocks_give_the_same_derivatives_and_solution(exact, tmp_path,
     cache give IPOPT the derivatives the virtual machine gives, so it lands
     on the same solution; a second build loads them instead of compiling."""
     monkeypatch.setenv("OCP_CACHE_DIR", str(tmp_path))
-    plain = BSplineCollocation(_hold(SolverOptions()))
-    fast = BSplineCollocation(_hold(SolverOptions(compiled=True)))
+    plain = BSplineCollocation(_hold(SolverOptions(hessian="exact")))
+    fast = BSplineCollocation(_hold(SolverOptions(hessian="exact", compiled=True)))
     d0, d1 = plain.nlp["derivatives"], fast.nlp["derivatives"]
     assert [c["function"] for c in fast.compile_log] == ["point_J", "point_H"]
     assert all(c["compile_s"] > 0 for c in fast.compile_log)
@@ -79,7 +79,7 @@ def test_compiled_blocks_give_the_same_derivatives_and_solution(exact, tmp_path,
                  (d0["hess_lag"](x, p, 0.7, lam), d1["hess_lag"](x, p, 0.7, lam))]:
         a, b = np.asarray(a.full()), np.asarray(b.full())
         np.testing.assert_allclose(b, a, rtol=1e-12, atol=1e-12 * np.max(np.abs(a)))
-    sol, _ = solve_problem(_hold(SolverOptions(compiled=True)))
+    sol, _ = solve_problem(_hold(SolverOptions(hessian="exact", compiled=True)))
     assert sol.converged, sol.status
     assert all(c["compile_s"] == 0 for c in sol.stats["compiled"])     # from the cache
     np.testing.assert_allclose(_settled_deg(sol), _settled_deg(exact), atol=1e-3)
@@ -90,7 +90,7 @@ def test_warm_started_resolve_matches_a_cold_solve_in_fewer_iterations():
     warm-started from the full-strength solution, lands where a cold solve of
     the weakened problem lands, in fewer iterations, and lower (a weaker
     muscle holds the link at a smaller angle)."""
-    problem = _hold(SolverOptions())
+    problem = _hold(SolverOptions(hessian="exact"))
     solver = IpoptSolver(BSplineCollocation(problem))
     strong, strong_warm = solver.solve(warm=solver.solve(fix_motion=True).warm)
     assert strong.converged, strong.status
@@ -120,7 +120,7 @@ def test_gauss_newton_reaches_the_exact_solution():
     np.testing.assert_allclose(_settled_deg(sol), np.degrees(max_holdable_angle()), atol=0.3)
     assert sol.metrics()["tau_ext_rms"] is None   # the pendulum has no non-root coordinate
     assert sol.metrics()["balance_residual_rms"] < 1e-3
-    exact = IpoptSolver(BSplineCollocation(_hold(SolverOptions())))
+    exact = IpoptSolver(BSplineCollocation(_hold(SolverOptions(hessian="exact"))))
     again = exact.solve(warm=warm).solution
     assert again.converged, again.status
     assert again.iterations <= 5
@@ -133,3 +133,56 @@ def test_gauss_newton_reaches_the_exact_solution():
 def test_gauss_newton_needs_the_tracking_objective():
     with pytest.raises(ValueError, match="gauss-newton"):
         ConversionOptions(objective="paper", solver=SolverOptions(hessian="gauss-newton"))
+
+
+def test_auto_starts_gauss_newton_on_tracking_and_exact_on_the_paper_objective():
+    assert SolverOptions().hessian == "auto"
+    assert ConversionOptions().first_hessian == "gauss-newton"
+    assert ConversionOptions(objective="paper").first_hessian == "exact"
+    assert ConversionOptions(solver=SolverOptions(hessian="exact")).first_hessian == "exact"
+    sol, _ = solve_problem(_hold(SolverOptions()))
+    assert sol.converged, sol.status
+    assert sol.stats["hessian"] == "gauss-newton"
+    np.testing.assert_allclose(_settled_deg(sol), np.degrees(max_holdable_angle()), atol=0.3)
+
+
+def test_auto_continues_an_unconverged_gauss_newton_solve_with_the_exact_hessian():
+    """A Gauss–Newton phase that stops unconverged (here made to stall after
+    three iterations) is continued by the exact Hessian from its point and
+    multipliers, and lands on the impossible hold's analytic angle; both
+    phases are recorded and counted."""
+    from ocp.convert.solve import solve_from_start
+    from ocp.convert.watch import StallRule
+    solver = IpoptSolver(BSplineCollocation(_hold(SolverOptions())))
+    assert solver.continues_exact
+    solver._first_rule = StallRule(window=1, min_iterations=3, factor=1e12, objective_drop=1e12,
+                                   near_window=0, feasible_violation=0.0)
+    sol = solve_from_start(solver).solution
+    phases = sol.stats["hessian_phases"]
+    assert [p["hessian"] for p in phases] == ["gauss-newton", "exact"]
+    assert phases[0]["status"] == "Stalled" and phases[0]["iterations"] <= 4
+    assert sol.converged and phases[1]["status"] == sol.status
+    assert sol.iterations == sum(p["iterations"] for p in phases)
+    assert sol.stats["solve_wall_s"] == pytest.approx(sum(p["solve_wall_s"] for p in phases))
+    walls = [h[0] for h in sol.stats["history"]]
+    assert walls == sorted(walls) and len(walls) >= sol.iterations
+    np.testing.assert_allclose(_settled_deg(sol), np.degrees(max_holdable_angle()), atol=0.3)
+
+
+def test_the_exact_continuation_keeps_within_the_options_iteration_budget():
+    """max_iterations bounds the whole solve: the exact Hessian continues a
+    stalled Gauss–Newton phase with what is left, and a phase stopped by
+    the limit itself is not continued."""
+    from ocp.convert.solve import solve_from_start
+    from ocp.convert.watch import StallRule
+    solver = IpoptSolver(BSplineCollocation(_hold(SolverOptions(max_iterations=5))))
+    solver._first_rule = StallRule(window=1, min_iterations=3, factor=1e12, objective_drop=1e12,
+                                   near_window=0, feasible_violation=0.0)
+    sol = solve_from_start(solver).solution
+    phases = sol.stats["hessian_phases"]
+    assert [p["hessian"] for p in phases] == ["gauss-newton", "exact"]
+    assert sol.iterations == sum(p["iterations"] for p in phases) <= 5
+    assert sol.converged or sol.status == "Maximum_Iterations_Exceeded"
+    limited = solve_problem(_hold(SolverOptions(max_iterations=2)))[0]
+    assert limited.status == "Maximum_Iterations_Exceeded" and limited.iterations == 2
+    assert "hessian_phases" not in limited.stats

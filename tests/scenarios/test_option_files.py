@@ -26,6 +26,8 @@ def test_option_files_mean_what_the_readme_says():
     assert by["paper-objective"].objective == "paper" and by["paper-objective"].solver.method == "ipopt"
     assert by["paper-bfgs"].solver.method == "bfgs" and by["paper-bfgs"].solver.time_cap_s == 600
     assert by["limited-memory"].solver.hessian == "limited-memory"
+    assert by["gauss-newton"].solver.hessian == "gauss-newton"
+    assert by["exact-hessian"].solver.hessian == "exact" and by["exact-hessian"].first_hessian == "exact"
     assert by["fine-grid"].transcription.points_per_span == 3
     assert by["fine-grid"].transcription.knot_spacing_s == 0.04
     assert by["slow-and-steady"].transcription.duration_bounds == (0.8, 2.0)

@@ -99,7 +99,9 @@ def test_verbose_prints_every_iteration_and_the_log_holds_ipopts_table(verbose_r
     stats = json.loads((out / "solution" / "solution.json").read_text())["stats"]
     assert rows[-1].objective == pytest.approx(stats["forces"]["objective_ipopt"], rel=1e-7)
     assert m["objective_terms"]["total"] == pytest.approx(stats["forces"]["objective_ipopt"], rel=1e-3)
-    assert "EXIT: Optimal Solution Found." in parts[-1][1]
+    # IPOPT's own last line (its optimum, or the watch's plateau: "as requested by user")
+    assert re.search(r"^EXIT: (Optimal Solution Found|Stopping optimization at current point as requested "
+                     r"by user)\.$", parts[-1][1], re.M)
 
 
 def test_a_series_keeps_one_log_with_its_repetitions_marked(tmp_path, capsys):
@@ -157,5 +159,5 @@ def test_on_a_terminal_a_live_display_shows_the_iterations(tmp_path):
     assert "Traceback" not in text
     assert "\x1b[" in text                                 # drawn as a live display, with cursor moves
     assert ITERATION.search(text), text                    # the live line: iteration, objective, infeasibility
-    assert "conversion: Solve_Succeeded after" in text
+    assert re.search(r"conversion: (Solve_Succeeded|Feasible_Objective_Plateau) after", text)
     assert '"status": "finished"' in text

@@ -86,3 +86,17 @@ def test_the_solver_judges_its_objective_against_the_objectives_floor():
     for objective in ("tracking", "paper"):
         w = IpoptSolver(small_problem(objective=objective)).watch
         assert w.rule.floor == w.plateau.floor == PLATEAU_FLOOR[objective]
+
+
+def test_a_budget_stops_the_watch_after_so_many_iterations_or_seconds():
+    """What is left of a solve's budget (the exact Hessian continuing a
+    Gauss–Newton phase): the iteration budget counts iterations after the
+    start; a spent time budget stops at the next iterate."""
+    w = SolveWatch(rule=RULE, plateau=None)
+    w.start(np.zeros(1), np.zeros(1), iterations=3)
+    stops = [w.observe(1.0 / (k + 1), np.array([1.0 / (k + 1)])) for k in range(6)]
+    assert stops == [0, 0, 0, 1, 1, 1] and w.stopped == "iterations"
+    w.start(np.zeros(1), np.zeros(1), seconds=0.0)
+    assert w.observe(1.0, np.array([1.0])) == 1 and w.stopped == "time"
+    w.start(np.zeros(1), np.zeros(1))                  # no budget: the rules alone
+    assert w.observe(1.0, np.array([1.0])) == 0 and w.iteration_budget is None

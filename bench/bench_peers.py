@@ -45,12 +45,15 @@ ASYMMETRIES = (
     "curve ×1.5); ocp its own Hill model with the same settings (passive off, width ×1.5), rigid tendon",
     "MocoInverse: Hermite–Simpson on the 58-point mesh (115 times), tolerance 1e-3, squared excitations "
     "plus reserves and pelvis residuals (250 N·m, 50 N); ocp: its inverse problem with activation dynamics "
-    "on 58 uniform points (Hermite–Simpson rows for the states), IPOPT tol 1e-6, τ_ext on every coordinate",
+    "on 58 uniform points (Hermite–Simpson rows for the states), IPOPT tol 1e-6 (the Gauss–Newton Hessian, "
+    "which with the motion held is the exact one), τ_ext on every coordinate",
     "SO: one QP per frame, activation² + actuator controls², its own spline of the coordinates; ocp: one NLP "
     "of independent per-point problems on the same frames, a B-spline of the coordinates (knots every 10 ms)",
     "mtp joints: welded in the peers' model; ocp holds them at their defaults (coordinates.sto lacks them)",
     "threads: each tool's defaults (Moco: its parallel evaluation on all cores; ocp: 2 threads, BLAS pinned "
     "to one; SO: one thread)",
+    "start-up: every tool from compiled bytecode (ocp's modules byte-compiled before the run, as an install "
+    "would have them)",
 )
 
 

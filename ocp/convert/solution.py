@@ -143,7 +143,9 @@ class Solution:
         buf = io.BytesIO()
         arrays = {k: getattr(self, k) for k in ARRAYS}
         arrays.update({f"state_{k}": v for k, v in self.states.items()})
-        np.savez_compressed(buf, **arrays)
+        # Stored, not deflated: zlib took 86 ms of a 1131-frame inverse run's 2 s
+        # for 2.6 MB instead of 4.0 MB.
+        np.savez(buf, **arrays)
         atomic_write_bytes(folder / "solution.npz", buf.getvalue())
         meta = {f.name: getattr(self, f.name) for f in fields(self)
                 if f.name not in ARRAYS and f.name != "states"}

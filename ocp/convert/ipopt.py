@@ -241,9 +241,13 @@ class IpoptSolver:
         if status not in _SUCCESS and self.watch.stopped != "signal":
             # One line for the user: why, and what is left (ocp.convert.watch).
             last = self.watch.history[-1] if self.watch.history else None
-            stats["stop_reason"] = (self.watch.reason(tr, x) if self.watch.stopped == "stall" else
-                                    f"{status} after {stats['iterations']} iterations; "
-                                    f"{left_over(tr, x, last)}")
+            stats["stop_reason"] = (self.watch.reason(tr, x, stats["iterations"]) if self.watch.stopped == "stall"
+                                    else f"{status} after {stats['iterations']} iterations; "
+                                         f"{left_over(tr, x, last)}")
+            if len(phases) > 1:
+                # Say that the exact Hessian took over, and how far each got.
+                stats["stop_reason"] += " (" + ", then ".join(
+                    f"{p['hessian']} {p['iterations']}: {p['status']}" for p in stats["hessian_phases"]) + ")"
         # (wall s, objective, largest violation) per iteration, for the record
         stats["history"], offset = [], 0.0
         for ph in phases:

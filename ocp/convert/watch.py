@@ -176,10 +176,12 @@ class SolveWatch:
         f1 = min(it.objective for it in recent)
         return v1 > v0 / r.factor and f1 > f0 - r.objective_drop * max(abs(f0), r.floor)
 
-    def reason(self, tr, x: np.ndarray) -> str:
-        """One line: why the solve stopped, and what was left at ``x``."""
+    def reason(self, tr, x: np.ndarray, iterations: int | None = None) -> str:
+        """One line: why the solve stopped, and what was left at ``x``;
+        ``iterations``: the whole solve's count (default this watch's: its
+        history holds the start and then one iterate per iteration)."""
         h = self.history
-        n = len(h)
+        n = max(len(h) - 1, 0) if iterations is None else iterations
         why = {"stall": f"no progress in the last {self.stall_window or self.rule.window} of {n} iterations",
                "signal": "interrupted"}.get(self.stopped, f"stopped after {n} iterations")
         return f"{why}; {left_over(tr, x, h[-1] if h else None)}"

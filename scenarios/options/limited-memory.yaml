@@ -1,3 +1,4 @@
 # IPOPT with a limited-memory (L-BFGS) Hessian approximation instead of the
-# exact Hessian of the SX graph (`make bench` compares the two).
+# second derivatives of the SX graph (the default "auto": Gauss–Newton, then
+# the exact Hessian where that stalls; `make bench` compares exact and L-BFGS).
 solver: {hessian: limited-memory, max_iterations: 1000}

@@ -183,6 +183,11 @@ def test_the_exact_continuation_keeps_within_the_options_iteration_budget():
     assert [p["hessian"] for p in phases] == ["gauss-newton", "exact"]
     assert sol.iterations == sum(p["iterations"] for p in phases) <= 5
     assert sol.converged or sol.status == "Maximum_Iterations_Exceeded"
+    if not sol.converged:       # the user's one line says the exact Hessian took over, and where each stopped
+        assert f"after {sol.iterations} iterations" in sol.stats["stop_reason"]
+        assert sol.stats["stop_reason"].endswith(
+            f"(gauss-newton {phases[0]['iterations']}: Stalled, then exact {phases[1]['iterations']}: "
+            "Maximum_Iterations_Exceeded)")
     limited = solve_problem(_hold(SolverOptions(max_iterations=2)))[0]
     assert limited.status == "Maximum_Iterations_Exceeded" and limited.iterations == 2
     assert "hessian_phases" not in limited.stats

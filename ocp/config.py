@@ -275,27 +275,39 @@ def from_dict(cls, data: Mapping, *, source=None, prefix: str = "", lines: Mappi
     try:
         obj = cls(**kwargs)
     except (ValueError, TypeError) as exc:
-        what, where = _field_message(str(exc), fields, kwargs, prefix, all_lines)
+        what, where = _field_message(str(exc), fields, kwargs, prefix, all_lines, data)
         raise ScenarioError(what, source=source, where=where) from None
     return obj
 
 
-def _field_message(message: str, fields, given, prefix: str, lines: Mapping) -> tuple[str, str | None]:
+def _field_message(message: str, fields, given, prefix: str, lines: Mapping,
+                   data: Mapping | None = None) -> tuple[str, str | None]:
     """(what, where) of a dataclass's own check: a message that starts with
     one of its fields ("scale must be > 0") is placed at that key, e.g.
-    ``changes.muscles[2].scale (line 14): must be > 0``."""
-    first = re.match(r"^'?([A-Za-z_][A-Za-z0-9_]*)'?\s+(.*)$", message)
-    if first and first.group(1) in fields:
+    ``changes.muscles[2].scale (line 14): must be > 0``; one that starts with
+    a key inside a field ("solver.hessian 'gauss-newton' needs …", a check
+    across two settings) at that key's own line in ``data``."""
+    first = re.match(r"^'?([A-Za-z_][A-Za-z0-9_]*(?:\.[A-Za-z_][A-Za-z0-9_]*)*)'?\s+(.*)$", message)
+    if first and first.group(1).split(".")[0] in fields:
         key = f"{prefix}.{first.group(1)}" if prefix else first.group(1)
         what = first.group(2)
     else:
         key, what = prefix, message
-    line = lines.get(key) or (lines.get(prefix) if key == prefix else None)
+    line = lines.get(key) or _nested_line(data, first.group(1) if key != prefix else "") \
+        or (lines.get(prefix) if key == prefix else None)
     if line is None and key == prefix and given:     # a check across fields: the first key given
         line = min((lines[f"{prefix}.{k}" if prefix else k] for k in given
                     if (f"{prefix}.{k}" if prefix else k) in lines), default=None, key=_line_number)
     where = f"{key} (line {line})" if key and line else (f"line {line}" if line else key or None)
     return what, where
+
+
+def _nested_line(data, dotted: str):
+    """The line of the key ``a.b.c`` inside ``data``'s nested mappings, if known."""
+    parts = dotted.split(".") if dotted else []
+    for part in parts[:-1]:
+        data = data.get(part) if isinstance(data, Mapping) else None
+    return data.lines.get(parts[-1]) if parts and isinstance(data, _Located) else None
 
 
 def _line_number(line) -> int:

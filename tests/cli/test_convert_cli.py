@@ -99,9 +99,13 @@ def test_existing_run_is_refused_and_left_untouched(kick_run, capsys):
     ("weights: {residual: .inf}\n", ["weights", "finite"]),
     ("transcription: {duration_bounds: [1.0, .inf]}\n", ["transcription.duration_bounds (line 1)", "must be a finite"]),
     ("objective: paper\nsolver: {hessian: gauss-newton}\n", ["gauss-newton", "objective: tracking"]),
+    # a check across two settings names the key it is about, at its own line
+    ("weights: {residual: 1.0e6}\nsolver:\n  max_iterations: 100\n  hessian: gauss-newton\nobjective: paper\n",
+     ["solver.hessian (line 4): 'gauss-newton' needs objective: tracking"]),
+    ("objective: tracking\nsolver:\n  method: bfgs\n", ["solver.method (line 3): 'bfgs'", "set objective: paper"]),
 ], ids=["malformed", "unknown-key", "unknown-key-flow", "wrong-type", "bad-choice", "not-a-mapping",
         "iterations", "tolerance", "linear-solver", "infinite-cap", "infinite-friction", "infinite-weight",
-        "infinite-duration", "gauss-newton-paper"])
+        "infinite-duration", "gauss-newton-paper", "gauss-newton-paper-lines", "bfgs-tracking-lines"])
 def test_bad_options_are_one_line_and_write_nothing(tmp_path, capsys, text, names):
     opts = tmp_path / "run.yaml"
     opts.write_text(text)

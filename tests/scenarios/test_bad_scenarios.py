@@ -38,6 +38,8 @@ CASES = [
      ["options.solver.tolerence (line 4)", "did you mean 'tolerance'"]),
     ("bad-choice", "motion: walk\noptions:\n  solver: {hessian: exakt}\n",
      ["options.solver.hessian (line 3)", "did you mean 'exact'"]),
+    ("settings-at-odds", "motion: walk\noptions:\n  objective: paper\n  solver:\n    hessian: gauss-newton\n",
+     ["options.solver.hessian (line 5)", "needs objective: tracking"]),
     ("wrong-type", "motion: walk\noptions:\n  transcription:\n    n_spans: many\n",
      ["options.transcription.n_spans (line 4)", "expected an integer"]),
     ("scale-not-positive", "motion: walk\nchanges:\n  muscles:\n    - {select: leg, scale: 0.5}\n"
@@ -74,7 +76,7 @@ CASES = [
                                      "options:\n  fatigue: {threshold: 0.5}\n",
      ["options.fatigue (line 6)", "leave one of them out"]),
     ("baseline-in-inverse", "motion: {builtin: walk, baseline: true}\nmode: inverse\n",
-     ["motion.baseline is for mode: convert"]),
+     ["motion.baseline (line 1): is for mode: convert"]),
 ]
 
 

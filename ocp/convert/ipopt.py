@@ -238,16 +238,6 @@ class IpoptSolver:
         # weight × height, positions in m), so that nothing hides in it.
         stats["constraint_violation"] = float(max(np.max(lbg - g, initial=0.0), np.max(g - ubg, initial=0.0)))
         x = np.asarray(out["x"]).ravel()
-        if status not in _SUCCESS and self.watch.stopped != "signal":
-            # One line for the user: why, and what is left (ocp.convert.watch).
-            last = self.watch.history[-1] if self.watch.history else None
-            stats["stop_reason"] = (self.watch.reason(tr, x, stats["iterations"]) if self.watch.stopped == "stall"
-                                    else f"{status} after {stats['iterations']} iterations; "
-                                         f"{left_over(tr, x, last)}")
-            if len(phases) > 1:
-                # Say that the exact Hessian took over, and how far each got.
-                stats["stop_reason"] += " (" + ", then ".join(
-                    f"{p['hessian']} {p['iterations']}: {p['status']}" for p in stats["hessian_phases"]) + ")"
         # (wall s, objective, largest violation) per iteration, for the record
         stats["history"], offset = [], 0.0
         for ph in phases:
@@ -264,6 +254,18 @@ class IpoptSolver:
             reported, stats["forces"] = polish_forces(self.closing_forces, x, p)
             stats["forces"]["objective_ipopt"] = float(tr.objective_function(x, p))
             stats["forces"]["wall_s"] = time.perf_counter() - t1
+        if status not in _SUCCESS and self.watch.stopped != "signal":
+            # One line for the user: why, and what is left (ocp.convert.watch) —
+            # at the point reported, with its own forces, as metrics.json has it.
+            last = self.watch.history[-1] if self.watch.history else None
+            stats["stop_reason"] = (self.watch.reason(tr, reported, stats["iterations"])
+                                    if self.watch.stopped == "stall"
+                                    else f"{status} after {stats['iterations']} iterations; "
+                                         f"{left_over(tr, reported, last)}")
+            if len(phases) > 1:
+                # Say that the exact Hessian took over, and how far each got.
+                stats["stop_reason"] += " (" + ", then ".join(
+                    f"{p['hessian']} {p['iterations']}: {p['status']}" for p in stats["hessian_phases"]) + ")"
         sol = build_solution(tr, reported, p, solver="ipopt", status=status,
                              converged=status in _SUCCESS, iterations=stats["iterations"],
                              stats=stats, mode=mode or ("inverse" if fix_motion else "convert"))

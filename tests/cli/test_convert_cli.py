@@ -4,6 +4,7 @@ exit 3 for a solve that does not converge."""
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 
@@ -166,6 +167,15 @@ def test_solve_that_does_not_converge_exits_3_and_keeps_the_iterate(tmp_path, ca
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["converged"] is False and metrics["status"] == "Maximum_Iterations_Exceeded"
     assert metrics["iterations"] == 1
+    # what the line says is left is what metrics.json says: the largest row violation of
+    # IPOPT's last point (2 digits), else the largest τ_ext of the reported point (3 digits)
+    row = re.search(r"largest violation ([0-9.e+-]+) \(scaled\)", stderr)
+    tau = re.search(r"largest τ_ext ([0-9.e+-]+) N·m", stderr)
+    assert row or tau, stderr
+    if row:
+        assert float(row.group(1)) == pytest.approx(metrics["constraint_violation"], rel=0.05)
+    else:
+        assert float(tau.group(1)) == pytest.approx(metrics["tau_ext_max"], rel=5e-3)
     assert Solution.load(out / "solution").converged is False
     assert (out / "motion.mot").is_file()
 

@@ -259,10 +259,10 @@ class SolverOptions:
     hessian: "auto" (the default): "gauss-newton" for the tracking
         objective, continued by "exact" from its last point and multipliers
         when that solve does not converge; "exact" for the paper objective.
-        Gauss–Newton costs a sixth to a third of the exact Hessian's time
-        per iteration and, on the real captures measured, about as many
-        iterations, but it converges only linearly where the dynamics'
-        multipliers are large (docs/conversion.md, "The Hessian").  Or
+        Gauss–Newton's Hessian costs about a tenth of the exact one's, an
+        iteration about half, and on the real captures measured it took
+        about as many iterations; it converges only linearly where the
+        dynamics' multipliers are large (docs/conversion.md, "Solve").  Or
         "exact" (second derivatives of the SX graph), "limited-memory"
         (IPOPT's L-BFGS), or "gauss-newton" alone: the exact Hessian of the
         objective and of the footprint rows, without the curvature of the

@@ -40,6 +40,8 @@ SO_FRAMES = 1131          # coordinates.sto's frames in the window (1 kHz)
 TIMEOUT_S = 3600
 GOALS = {"mocoinverse": 30.0, "static_optimization": 50.0}   # ocp ≤ 1/30, ≤ 1/50 of the peer's time
 
+OCP_REPEATS = 3
+
 ASYMMETRIES = (
     "muscles: MocoInverse and SO use DeGroote–Fregly muscles (rigid tendon, no passive force, active "
     "curve ×1.5); ocp its own Hill model with the same settings (passive off, width ×1.5), rigid tendon",
@@ -52,6 +54,8 @@ ASYMMETRIES = (
     "mtp joints: welded in the peers' model; ocp holds them at their defaults (coordinates.sto lacks them)",
     "threads: each tool's defaults (Moco: its parallel evaluation on all cores; ocp: 2 threads, BLAS pinned "
     "to one; SO: one thread)",
+    f"repeats: ocp's whole process {OCP_REPEATS} times, the median kept (a 2–7 s process varies by "
+    "±15 % from run to run on these machines); each peer once (65–115 s)",
     "start-up: every tool from compiled bytecode (ocp's modules byte-compiled before the run, as an install "
     "would have them)",
 )
@@ -134,7 +138,10 @@ def run(quick: bool = False) -> dict:
         pairs = (("mocoinverse", MOCO_POINTS, True), ("static-optimization", SO_FRAMES, False))
         for tool, points, dyn in pairs:
             key = tool.replace("-", "_")
-            ours = _ocp(points, dyn, tmp / f"ocp_{key}")
+            runs = sorted((_ocp(points, dyn, tmp / f"ocp_{key}_{i}") for i in range(OCP_REPEATS)),
+                          key=lambda run: run["wall_s"])
+            ours = runs[len(runs) // 2]
+            ours["walls_s"] = [run["wall_s"] for run in runs]
             peer = _peer(tool, tmp / key)
             sol = ours.pop("sol")
             out[key] = {

@@ -215,7 +215,9 @@ class WarmBoundedLeastSquares:
     def _tolerance(r0, M) -> np.ndarray:
         """Per point: the multipliers' tolerance, KKT_TOL of the gradient's
         own scale (its size at z = 0, ‖M‖ · ‖r0‖)."""
-        return KKT_TOL * np.abs(M).max(axis=(1, 2)) * np.abs(r0).max(axis=1)
+        # max(M.max, −M.min): |M| would copy the whole stack (1131 points × 40 × 130 in inverse mode).
+        m = np.maximum(M.max(axis=(1, 2)), -M.min(axis=(1, 2)))
+        return KKT_TOL * m * np.abs(r0).max(axis=1)
 
     def _bvls_point(self, r0, M, c2, columns, tol: float = 1e-10) -> tuple[np.ndarray, np.ndarray]:
         """SciPy's BVLS from scratch for one point (the last resort)."""

@@ -113,12 +113,9 @@ class PointPhysics:
         lmt = muscle_length_expr(model, sk)
         if self.nm:
             vmt = ca.jtimes(lmt, sk.q, sk.qd)
-            forces = []
-            for i, m in enumerate(model.muscles):
-                fmin, fmax = hill.force_bounds(m, lmt[i], vmt[i], scale[i],
-                                               settings=self.hill_settings or hill.DEFAULT_SETTINGS)
-                forces.append(fmin + act[i] * (fmax - fmin))
-            f = ca.vertcat(*forces)
+            fmin, fmax = hill.force_bounds(hill.MuscleSet.of(model.muscles), lmt, vmt, scale,
+                                           settings=self.hill_settings or hill.DEFAULT_SETTINGS)
+            f = fmin + act * (fmax - fmin)
             tau_m = -ca.jtimes(lmt, sk.q, f, True)  # A(q)·f = −(∂l/∂q)ᵀ f
         else:
             tau_m = ca.SX.zeros(self.nq, 1)

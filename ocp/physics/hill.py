@@ -114,6 +114,25 @@ class HillSettings:
 DEFAULT_SETTINGS = HillSettings()
 
 
+@dataclass(frozen=True)
+class MuscleSet:
+    """Several muscles' parameters as column vectors, accepted wherever a
+    :class:`~ocp.model.types.Muscle` is: the functions below then return one
+    column, a muscle a row.  Building a model's forces this way costs one
+    muscle's Python calls instead of one per muscle (the expressions, scalar
+    operation by scalar operation, are the same)."""
+    max_isometric_force: ca.DM
+    optimal_fiber_length: ca.DM
+    tendon_slack_length: ca.DM
+    pennation_angle_at_optimal: ca.DM
+    max_contraction_velocity: ca.DM
+    max_force_scale: ca.DM
+
+    @classmethod
+    def of(cls, muscles) -> "MuscleSet":
+        return cls(*(ca.DM([getattr(m, f) for m in muscles]) for f in cls.__dataclass_fields__))
+
+
 def active_force_length(l_norm):
     out = 0.0
     for b1, b2, b3, b4 in zip(B1, B2, B3, B4):
@@ -134,7 +153,7 @@ def tendon_force_length(lt_norm):
     return C1 * ca.exp(KT * (lt_norm - C2)) - C3
 
 
-def _floor(x, floor: float):
+def _floor(x, floor):
     """max(x, floor): exact outside floor ± floor, the C³ even sextic
     (5 + 15u² − 5u⁴ + u⁶)/16 standing in for |u| inside."""
     d = x - floor
@@ -143,7 +162,7 @@ def _floor(x, floor: float):
     return floor + 0.5 * (d + ca.if_else(ca.fabs(d) >= floor, ca.fabs(d), inner))
 
 
-def _floor_slope(x, floor: float):
+def _floor_slope(x, floor):
     """d/dx of :func:`_floor` (C²)."""
     d = x - floor
     u = d / floor
@@ -156,7 +175,7 @@ def fiber_state(muscle: Muscle, l_mt, v_mt):
     """(normalised fibre length, normalised fibre velocity, cos α) for
     muscle–tendon length ``l_mt`` and lengthening speed ``v_mt``."""
     l_opt = muscle.optimal_fiber_length
-    h = l_opt * math.sin(muscle.pennation_angle_at_optimal)
+    h = l_opt * ca.sin(muscle.pennation_angle_at_optimal)
     floor = FIBER_FLOOR * l_opt
     x_raw = l_mt - muscle.tendon_slack_length
     x = _floor(x_raw, floor)

@@ -142,3 +142,26 @@ def test_scale_field_is_used_through_dataclass_replace():
     l_mt = m.tendon_slack_length + m.optimal_fiber_length
     full = np.diff([num(x) for x in force_bounds(m, l_mt, 0.0)])[0]
     assert np.diff([num(x) for x in force_bounds(weak, l_mt, 0.0)])[0] == pytest.approx(0.2 * full)
+
+
+def test_muscle_set_gives_each_muscle_its_own_values_exactly():
+    # Muscles of different shapes, one inside the fibre floor (l_MT < l_Ts):
+    # the vector form must be the scalar form, muscle by muscle, to the bit.
+    muscles = [dataclasses.replace(muscle(pennation=p, scale=s, f0=f0), optimal_fiber_length=lo,
+                                   tendon_slack_length=ls, max_contraction_velocity=vmax)
+               for p, s, f0, lo, ls, vmax in [(0.0, 1.0, 800.0, 0.10, 0.25, 10.0),
+                                              (0.3, 0.5, 1500.0, 0.05, 0.30, 8.0),
+                                              (0.1, 0.2, 300.0, 0.20, 0.10, 12.0)]]
+    l_mt = ca.DM([0.36, 0.302, 0.33])
+    v_mt = ca.DM([-0.4, 0.2, 0.0])
+    act = ca.DM([0.3, 0.9, 0.0])
+    settings = hill.HillSettings(passive=False, active_width_scale=1.5)
+    group = hill.MuscleSet.of(muscles)
+    for kw in ({}, {"settings": settings}, {"damping": 0.01}):
+        lo_v, hi_v = (np.array(ca.DM(b)).ravel() for b in force_bounds(group, l_mt, v_mt, **kw))
+        f_v = np.array(ca.DM(tendon_force(group, l_mt, v_mt, act, **kw))).ravel()
+        for i, m in enumerate(muscles):
+            lo, hi = force_bounds(m, l_mt[i], v_mt[i], **kw)
+            assert (lo_v[i], hi_v[i]) == (num(lo), num(hi))
+            assert f_v[i] == num(tendon_force(m, l_mt[i], v_mt[i], act[i], **kw))
+    assert hi_v[0] != hi_v[1] != hi_v[2]                      # three different muscles, not one

@@ -60,6 +60,20 @@ class _Phase(NamedTuple):
     history: list
 
 
+# MUMPS's orderings (its ICNTL(7)).
+MUMPS_AMD, MUMPS_AMF = 0, 2
+
+
+def mumps_ordering(tr) -> int:
+    """Approximate minimum degree instead of MUMPS's automatic choice: the
+    KKT matrix is block-banded (B-spline coefficients couple neighbouring
+    points only), and AMD orders it as well at less cost.  With activation
+    dynamics every point also holds a state per muscle tied to the next
+    point's by the collocation rows, and approximate minimum fill orders
+    that for half the factorisation time (measurements: docs/conversion.md)."""
+    return MUMPS_AMF if tr.muscle_state is not None else MUMPS_AMD
+
+
 class IpoptSolver:
     """The options' Hessian "auto" (the default, tracking objective): each
     solve of the motion runs with the Gauss–Newton Hessian, and one that
@@ -110,11 +124,7 @@ class IpoptSolver:
             "sb": "yes",
         }
         if o.linear_solver == "mumps":
-            # Approximate minimum degree instead of MUMPS's automatic choice:
-            # the KKT matrix is block-banded (B-spline coefficients couple
-            # neighbouring points only), and AMD orders it as well at less
-            # cost (measurements: docs/conversion.md).
-            ipopt["mumps_pivot_order"] = 0
+            ipopt["mumps_pivot_order"] = mumps_ordering(tr)
         # Ctrl-C / SIGTERM, and a solve that has stalled, stop IPOPT through
         # this callback (ocp.convert.watch; CasADi does not own it: keep it).
         floor = PLATEAU_FLOOR[objective]

@@ -22,7 +22,7 @@ from scipy.integrate import solve_ivp
 from scipy.interpolate import interp1d
 
 from ocp.cli.main import main
-from ocp.convert.ipopt import IpoptSolver
+from ocp.convert.ipopt import MUMPS_AMD, MUMPS_AMF, IpoptSolver, mumps_ordering
 from ocp.convert.options import ConversionOptions, MuscleOptions, TranscriptionOptions
 from ocp.convert.states import ActivationDynamics
 from ocp.convert.states.base import clamp_start
@@ -53,6 +53,19 @@ def _held_excitation_solve(excitation: float, start: float, duration: float = 0.
     assert sol.converged, sol.status
     np.testing.assert_allclose(sol.excitations, excitation)
     return sol.t - sol.t[0], sol.activations[:, 0]
+
+
+def test_activation_states_are_ordered_by_minimum_fill():
+    # A state per muscle and point, tied to the next point's: MUMPS's AMF
+    # factorises that KKT matrix in half AMD's time (docs/conversion.md);
+    # without states the block-banded matrix keeps AMD.
+    with_states = ConversionOptions(transcription=TranscriptionOptions(n_spans=10, muscle_paths="geometric"),
+                                    muscles=MuscleOptions(activation_dynamics="first-order"))
+    without = ConversionOptions(transcription=TranscriptionOptions(n_spans=10, muscle_paths="geometric"))
+    orders = [mumps_ordering(BSplineCollocation(pendulum_problem(lambda t: 0.3 + 0.0 * t, 0.2, n_spans=10,
+                                                                 options=o)))
+              for o in (with_states, without)]
+    assert orders == [MUMPS_AMF, MUMPS_AMD]
 
 
 def test_rise_follows_the_closed_form():

@@ -67,15 +67,24 @@ def point_functions(tr, goals=None, *, hessian: str | None = None, only_hessian:
         lag = sf * phi + ca.dot(keep * mu, g)
     else:
         lag = sf * phi + ca.dot(mu, g)
-    hess, grad = ca.hessian(lag, y)
+    # Derivatives by the differentiated part of y, placed back into y's columns
+    # (the motion's columns structurally zero when it is held).
+    idx = tr.differentiated
+    yd = y if idx.size == tr.ny else ca.vertcat(*[y[int(i)] for i in idx])
+    place = ca.DM(ca.Sparsity.triplet(int(idx.size), tr.ny, list(range(idx.size)), idx.tolist()),
+                  1.0) if idx.size < tr.ny else None
+    to_y = (lambda d: d) if place is None else (lambda d: ca.mtimes(d, place))
+    hess, grad = ca.hessian(lag, yd)
+    if place is not None:
+        hess, grad = ca.mtimes(place.T, ca.mtimes(hess, place)), ca.mtimes(place.T, grad)
     name = "point_H_gauss_newton" if hessian == "gauss-newton" else "point_H"
     out = {"H": ca.Function(name, [y, pp, sf, mu], [hess, grad]), "n_g": g.numel()}
     if only_hessian:
         return out
     return dict(out, **{
         "F": ca.Function("point_F", [y, pp], [g, phi]),
-        "J": ca.Function("point_J", [y, pp], [ca.jacobian(g, y)]),
-        "grad": ca.Function("point_grad", [y, pp], [ca.gradient(phi, y)]),
+        "J": ca.Function("point_J", [y, pp], [to_y(ca.jacobian(g, yd))]),
+        "grad": ca.Function("point_grad", [y, pp], [to_y(ca.gradient(phi, yd).T).T]),
     })
 
 

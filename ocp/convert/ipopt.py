@@ -194,6 +194,9 @@ class IpoptSolver:
         """``title``: what this solve is, for the events' log (default:
         from the arguments)."""
         tr = self.tr
+        if tr.held_motion and not fix_motion:
+            raise ValueError("this transcription's derivatives leave out the motion (held_motion): "
+                             "it solves with fix_motion=True only")
         lbx, ubx = tr.bounds(fix_motion=fix_motion)
         lbg, ubg = tr.row_bounds(fix_motion=fix_motion)
         x0 = tr.initial_guess() if warm is None else np.asarray(warm.x, float)

@@ -68,14 +68,23 @@ def body_scales(model, sk: Skeleton) -> tuple[float, float]:
     return weight, height
 
 
+#: A point's blocks of y that the motion (B-spline coefficients and duration) determines.
+MOTION_BLOCKS = ("q", "qd", "qdd", "T")
+
+
 class BSplineCollocation:
     """Builds the NLP of a checked :class:`ConversionProblem`."""
 
     def __init__(self, problem: ConversionProblem, *, external_bodies: tuple[str, ...] = (),
-                 points: int | None = None):
+                 points: int | None = None, held_motion: bool = False):
         """``points`` replaces the Gauss points by that many uniformly spaced
-        samples with trapezoidal weights (inverse mode's "mesh points")."""
+        samples with trapezoidal weights (inverse mode's "mesh points").
+        ``held_motion``: the NLP is only ever solved with the motion held
+        (inverse mode), so its derivatives leave out the motion's variables
+        (:data:`MOTION_BLOCKS` of a point) — the dynamics rows are linear in
+        what stays, and their Jacobian is a fraction of the whole one."""
         self.problem = problem.checked()
+        self.held_motion = bool(held_motion)
         opts = problem.options.transcription
         self.model = problem.model
         self.sk = Skeleton(self.model)
@@ -177,6 +186,17 @@ class BSplineCollocation:
                        Block(f"{s.name}_control", (s.control_size(self), self.N),
                              f"control of the state {s.name} at the points")]
         return Layout(blocks)
+
+    @cached_property
+    def differentiated(self) -> np.ndarray:
+        """The indices of y that the point functions differentiate by: all of
+        y, or without the motion's blocks when the motion is held."""
+        if not self.held_motion:
+            return np.arange(self.ny)
+        held = np.zeros(self.ny, bool)
+        for name in MOTION_BLOCKS:
+            held[self.y_layout.slice(name)] = True
+        return np.flatnonzero(~held)
 
     @cached_property
     def y_layout(self) -> Layout:

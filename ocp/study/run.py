@@ -164,7 +164,7 @@ def _inverse(job: InverseJob, out: Path, events: SolverEvents) -> RunRecord:
     # At most two evaluation points per span (the spline has no more detail):
     # densely sampled data (Moco's 1000 Hz) is not solved at every frame.
     points = job.points or min(len(cap.times), 2 * spline.basis.n_spans + 1)
-    tr = BSplineCollocation(problem, external_bodies=bodies, points=points)
+    tr = BSplineCollocation(problem, external_bodies=bodies, points=points, held_motion=True)
     ext = None
     if loads is not None:
         ev = loads_file.evaluate(spline.t0 + tr.s * spline.duration)

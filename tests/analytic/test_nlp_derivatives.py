@@ -136,3 +136,43 @@ def test_the_warm_solves_gauss_newton_hessian_is_the_gauss_newton_problems(fatig
     H_exact = np.asarray(ca.densify(tr.nlp["derivatives"]["hess_lag"](xv, pv, 0.7, lg)))
     assert np.allclose(H, H_gn, rtol=1e-12, atol=1e-12)
     assert not np.allclose(H, H_exact, rtol=1e-3, atol=1e-6)     # it is not the exact one
+
+
+@pytest.mark.parametrize("dynamics, points", [("none", None), ("first-order", 9)])
+def test_held_motion_derivatives_are_the_exact_ones_in_the_free_variables(dynamics, points):
+    """held_motion (inverse mode): gradient, Jacobian and Hessian equal
+    CasADi's own AD in every variable but the motion's (B-spline
+    coefficients and duration, fixed in every solve of such an NLP), whose
+    columns are structurally empty — and such an NLP refuses a free motion."""
+    from ocp.convert.ipopt import IpoptSolver
+    tr0 = small_problem("fixed", "tracking", dynamics, points)
+    tr = BSplineCollocation(tr0.problem, points=points, held_motion=True)
+    nlp = tr.nlp
+    x, p, f, g = nlp["x"], nlp["p"], nlp["f"], nlp["g"]
+    lam_f, lam_g = ca.MX.sym("lf"), ca.MX.sym("lg", g.numel())
+    auto = ca.Function("auto", [x, p, lam_f, lam_g],
+                       [ca.gradient(f, x), ca.jacobian(g, x), ca.hessian(lam_f * f + ca.dot(lam_g, g), x)[0]])
+    held = np.zeros(tr.layout.n, bool)
+    held[tr.layout.slice("C")] = held[tr.layout.slice("T")] = True
+    free = ~held
+    d = nlp["derivatives"]
+    # The point rows' motion columns are structurally empty (the states' quadrature rows, built
+    # by CasADi's own AD over x, keep their duration column).
+    n_point_rows = sum(int(c.active(tr).sum()) for c in tr.constraints)
+    sp = d["jac_g"].sparsity_out(1)
+    point_cols = {c for r, c in zip(sp.row(), sp.get_col()) if r < n_point_rows}
+    assert not point_cols & set(np.flatnonzero(held).tolist())
+    assert sp.nnz() < tr0.nlp["derivatives"]["jac_g"].sparsity_out(1).nnz()
+    rng = np.random.default_rng(6)
+    xv = tr.initial_guess() + 0.05 * rng.standard_normal(tr.layout.n)
+    pv, lg = tr.parameters(), rng.standard_normal(g.numel())
+    gf, Jg, H = (np.asarray(ca.densify(v)) for v in auto(xv, pv, 0.7, lg))
+    gf2 = np.asarray(d["grad_f"](xv, pv)[1]).ravel()
+    Jg2 = np.asarray(ca.densify(d["jac_g"](xv, pv)[1]))
+    H2 = np.asarray(ca.densify(d["hess_lag"](xv, pv, 0.7, lg)))
+    assert np.allclose(gf2[free], gf.ravel()[free], rtol=1e-9, atol=1e-9)
+    assert np.allclose(Jg2[:, free], Jg[:, free], rtol=1e-9, atol=1e-9)
+    assert np.allclose(np.triu(H2)[np.ix_(free, free)], np.triu(H)[np.ix_(free, free)], rtol=1e-8, atol=1e-8)
+    assert np.abs(Jg[:, held]).max() > 1e-3          # the motion does move g: its columns were left out
+    with pytest.raises(ValueError, match="fix_motion"):
+        IpoptSolver(tr).solve()

@@ -125,14 +125,6 @@ class IpoptSolver:
         }
         if o.linear_solver == "mumps":
             ipopt["mumps_pivot_order"] = mumps_ordering(tr)
-        if tr.held_motion:
-            # With the motion held, IPOPT reaches the optimum within about a
-            # dozen iterations, then (μ at its default floor of 1e-11) takes
-            # full steps that throw feasibility out by up to 1 and back for
-            # as many again; a floor a thousandth of the tolerance ends at the
-            # same objective in 14 iterations instead of 20, 18 instead of 32
-            # (docs/conversion.md).  Conversions are left alone: mixed there.
-            ipopt["mu_min"] = max(1e-11, 1e-3 * float(o.tolerance))
         # Ctrl-C / SIGTERM, and a solve that has stalled, stop IPOPT through
         # this callback (ocp.convert.watch; CasADi does not own it: keep it).
         floor = PLATEAU_FLOOR[objective]

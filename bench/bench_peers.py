@@ -55,7 +55,7 @@ ASYMMETRIES = (
     "threads: each tool's defaults (Moco: its parallel evaluation on all cores; ocp: 2 threads, BLAS pinned "
     "to one; SO: one thread)",
     f"repeats: ocp's whole process {OCP_REPEATS} times, the median kept (a 2–7 s process varies by "
-    "±15 % from run to run on these machines); each peer once (65–115 s)",
+    "±15 % from run to run on these machines); each peer once (a minute or more)",
     "start-up: every tool from compiled bytecode (ocp's modules byte-compiled before the run, as an install "
     "would have them)",
 )

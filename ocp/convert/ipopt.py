@@ -21,6 +21,7 @@ from ..io import signals
 from ..io.solver_log import TABLE_PRINT_LEVEL, SolverEvents, captured
 from .assembly import lagrangian_hessian
 from .closing_forces import ClosingForces
+from .effort_stage import effort_scaling, held_forces_bounds, resolves_effort
 from .held import pointwise_applies, polish_forces
 from .options import SolverOptions, resolved_hessian
 from .report import build_solution
@@ -166,6 +167,7 @@ class IpoptSolver:
             self._warm_hessian = "gauss-newton"
         self.warm_solver = ca.nlpsol("conversion_warm", "ipopt", problem, warm)
         self._exact_solver = None
+        self._effort_solver = None
         self.build_s = time.perf_counter() - t0
         self._closing_forces: ClosingForces | None = None
 
@@ -180,6 +182,18 @@ class IpoptSolver:
             self._exact_solver = ca.nlpsol("conversion_exact", "ipopt", self._problem, opts)
             self.build_s += time.perf_counter() - t0
         return self._exact_solver
+
+    @property
+    def effort_solver(self):
+        """The warm-started solver of inverse mode's effort stage (built on
+        first use): the objective scaled by 1 / the effort goal's weight."""
+        if self._effort_solver is None:
+            t0 = time.perf_counter()
+            ipopt = dict(self._warm_options["ipopt"], obj_scaling_factor=effort_scaling(self.tr))
+            self._effort_solver = ca.nlpsol("inverse_effort", "ipopt", self._problem,
+                                            dict(self._warm_options, ipopt=ipopt))
+            self.build_s += time.perf_counter() - t0
+        return self._effort_solver
 
     @property
     def closing_forces(self) -> ClosingForces:
@@ -224,6 +238,13 @@ class IpoptSolver:
                                       f"{title}: the exact Hessian from the Gauss–Newton point",
                                       self._rule, "exact", budget=(left, seconds)))
             last = phases[-1]
+        effort = None
+        if (fix_motion and resolves_effort(tr) and last.status in _SUCCESS
+                and np.all(np.isfinite(np.asarray(last.out["x"])))):
+            effort = self._effort_phase(args, last, title)
+            phases.append(effort)
+            if effort.status in _SUCCESS:
+                last = effort
         out, status = last.out, last.status
         wall = sum(ph.wall_s for ph in phases)
         stats = {
@@ -235,7 +256,11 @@ class IpoptSolver:
             "n_variables": int(tr.layout.n),
             "n_constraints": int(tr.nlp["g"].numel()),
         }
-        if len(phases) > 1:
+        if effort is not None:
+            stats["effort_stage"] = {"status": effort.status, "iterations": int(effort.stats.get("iter_count", 0)),
+                                     "solve_wall_s": effort.wall_s, "used": last is effort,
+                                     "objective_scaling": effort_scaling(tr)}
+        elif len(phases) > 1:
             stats["hessian_phases"] = [{"hessian": ph.hessian, "status": ph.status,
                                         "iterations": int(ph.stats.get("iter_count", 0)),
                                         "solve_wall_s": ph.wall_s} for ph in phases]
@@ -283,6 +308,26 @@ class IpoptSolver:
                              converged=status in _SUCCESS, iterations=stats["iterations"],
                              stats=stats, mode=mode or ("inverse" if fix_motion else "convert"))
         return Solved(sol, WarmStart(x, np.asarray(out["lam_x"]).ravel(), np.asarray(out["lam_g"]).ravel()))
+
+    def _effort_phase(self, args: dict, first: _Phase, title: str) -> _Phase:
+        """Inverse mode's effort stage: from the first stage's point and
+        multipliers, τ_ext held at its values there, the objective scaled so
+        that the effort goal counts at weight 1 (ocp.convert.effort_stage).
+        The objective is then a large constant plus the effort: the watch's
+        objective rules would call it flat at once, so only IPOPT's own test
+        and the options' budget end it (and a signal)."""
+        lbx, ubx = held_forces_bounds(self.tr, first.out["x"], args["lbx"], args["ubx"])
+        resume = dict(args, x0=np.clip(np.asarray(first.out["x"]).ravel(), lbx, ubx), lbx=lbx, ubx=ubx,
+                      lam_x0=first.out["lam_x"], lam_g0=first.out["lam_g"])
+        left = int(self.options.max_iterations) - int(first.stats.get("iter_count", 0))
+        seconds = float(self.options.time_cap_s) - first.wall_s
+        plateau, self.watch.plateau = self.watch.plateau, None
+        try:
+            return self._ipopt(self.effort_solver, resume, args["lbg"], args["ubg"],
+                               f"{title}: the effort, τ_ext held", StallRule(min_iterations=10 ** 9),
+                               self._warm_hessian, budget=(max(left, 1), max(seconds, 1.0)))
+        finally:
+            self.watch.plateau = plateau
 
     def _ipopt(self, solver, args: dict, lbg, ubg, title: str, rule: StallRule, hessian: str, *,
                budget: tuple[int, float] | None = None) -> _Phase:

@@ -14,6 +14,7 @@ activations that follow their excitations as the ODE says.
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
@@ -24,12 +25,14 @@ from scipy.interpolate import interp1d
 from ocp.cli.main import main
 from ocp.convert.ipopt import MUMPS_AMD, MUMPS_AMF, IpoptSolver, mumps_ordering
 from ocp.convert.options import ConversionOptions, MuscleOptions, TranscriptionOptions
+from ocp.convert.problem import ConversionProblem
+from ocp.convert.solve import capture_from_samples
 from ocp.convert.states import ActivationDynamics
 from ocp.convert.states.base import clamp_start
 from ocp.convert.transcription import BSplineCollocation
 
 from ..conftest import shared_file
-from .test_known_cases import pendulum_problem
+from .test_known_cases import muscle_pendulum, pendulum_problem
 
 TAU_A, TAU_D = 0.015, 0.060
 
@@ -116,3 +119,41 @@ def test_inverse_mode_with_activation_dynamics_on_the_moco_example(tmp_path):
     busy = sol.activations.max(axis=0) > 0.05
     err = np.sqrt(np.mean((ode.y.T - sol.activations)[:, busy] ** 2))
     assert err < 0.03, err
+
+
+def _two_muscle_hold(points: int):
+    model = muscle_pendulum()
+    weak = model.muscles[0]
+    strong = dataclasses.replace(weak, name="strong", max_isometric_force=2 * weak.max_isometric_force)
+    model = dataclasses.replace(model, muscles=(weak, strong))
+    opts = ConversionOptions(transcription=TranscriptionOptions(n_spans=4, muscle_paths="geometric"),
+                             muscles=MuscleOptions(activation_dynamics="first-order"))
+    t = np.linspace(0.0, 1.0, 121)
+    cap = capture_from_samples(model, t, np.full((t.size, 1), np.radians(30.0)), transcription=opts.transcription)
+    return BSplineCollocation(ConversionProblem(model, cap, options=opts), points=points, held_motion=True)
+
+
+def test_inverse_effort_stage_splits_the_load_by_strength(monkeypatch):
+    """Two muscles on one path, one twice as strong, hold the pendulum at 30°
+    (activation dynamics, the motion held).  Least effort with steady
+    activations splits the torque so that a ∝ F0: the strong muscle twice as
+    active (after the first points, where the free initial activation
+    decays).  The residual's tie-break leaves the first stage stopped before
+    the effort decides that split; the effort stage, τ_ext held where the
+    first stage put it, resolves it (ocp.convert.effort_stage)."""
+    import ocp.convert.ipopt as ipopt_module
+    tr = _two_muscle_hold(41)
+    sol = IpoptSolver(tr).solve(fix_motion=True, mode="inverse").solution
+    assert sol.converged, sol.status
+    stage = sol.stats["effort_stage"]
+    assert stage["used"] and stage["status"] == "Solve_Succeeded"
+    steady = slice(10, -3)
+    np.testing.assert_allclose(sol.activations[steady, 1] / sol.activations[steady, 0], 2.0, rtol=5e-3)
+    # Without the stage the split is the start's, not the effort's.
+    monkeypatch.setattr(ipopt_module, "resolves_effort", lambda tr: False)
+    first = IpoptSolver(_two_muscle_hold(41)).solve(fix_motion=True, mode="inverse").solution
+    assert "effort_stage" not in first.stats
+    assert np.all(first.activations[steady, 1] / first.activations[steady, 0] < 1.5)
+    np.testing.assert_allclose(first.tau_ext, sol.tau_ext, atol=1e-6)       # the residual is the same
+    effort = lambda s: s.objective["effort"]  # noqa: E731
+    assert effort(sol) < 0.99 * effort(first)                              # 0.0160 against 0.0169

@@ -229,8 +229,7 @@ class IpoptSolver:
         last = phases[0]
         # The exact Hessian continues within what is left of the options'
         # budget: a solve stopped by max_iterations or time_cap_s stays stopped.
-        left = int(self.options.max_iterations) - int(last.stats.get("iter_count", 0))
-        seconds = float(self.options.time_cap_s) - last.wall_s
+        left, seconds = self._budget_left(phases)
         if (self.continues_exact and not fix_motion and last.status not in _SUCCESS | _LIMITS
                 and left > 0 and seconds > 0 and np.all(np.isfinite(np.asarray(last.out["x"])))):
             resume = dict(args, x0=last.out["x"], lam_x0=last.out["lam_x"], lam_g0=last.out["lam_g"])
@@ -239,9 +238,10 @@ class IpoptSolver:
                                       self._rule, "exact", budget=(left, seconds)))
             last = phases[-1]
         effort = None
-        if (fix_motion and resolves_effort(tr) and last.status in _SUCCESS
+        left, seconds = self._budget_left(phases)
+        if (fix_motion and resolves_effort(tr) and last.status in _SUCCESS and left > 0 and seconds > 0
                 and np.all(np.isfinite(np.asarray(last.out["x"])))):
-            effort = self._effort_phase(args, last, title)
+            effort = self._effort_phase(args, last, title, budget=(left, seconds))
             phases.append(effort)
             if effort.status in _SUCCESS:
                 last = effort
@@ -300,7 +300,7 @@ class IpoptSolver:
                                     if self.watch.stopped == "stall"
                                     else f"{status} after {stats['iterations']} iterations; "
                                          f"{left_over(tr, reported, last)}")
-            if len(phases) > 1:
+            if "hessian_phases" in stats:
                 # Say that the exact Hessian took over, and how far each got.
                 stats["stop_reason"] += " (" + ", then ".join(
                     f"{p['hessian']} {p['iterations']}: {p['status']}" for p in stats["hessian_phases"]) + ")"
@@ -309,7 +309,13 @@ class IpoptSolver:
                              stats=stats, mode=mode or ("inverse" if fix_motion else "convert"))
         return Solved(sol, WarmStart(x, np.asarray(out["lam_x"]).ravel(), np.asarray(out["lam_g"]).ravel()))
 
-    def _effort_phase(self, args: dict, first: _Phase, title: str) -> _Phase:
+    def _budget_left(self, phases: list[_Phase]) -> tuple[int, float]:
+        """(iterations, seconds) of the options' budget that ``phases`` left."""
+        used = sum(int(ph.stats.get("iter_count", 0)) for ph in phases)
+        return (int(self.options.max_iterations) - used,
+                float(self.options.time_cap_s) - sum(ph.wall_s for ph in phases))
+
+    def _effort_phase(self, args: dict, first: _Phase, title: str, *, budget: tuple[int, float]) -> _Phase:
         """Inverse mode's effort stage: from the first stage's point and
         multipliers, τ_ext held at its values there, the objective scaled so
         that the effort goal counts at weight 1 (ocp.convert.effort_stage).
@@ -319,13 +325,11 @@ class IpoptSolver:
         lbx, ubx = held_forces_bounds(self.tr, first.out["x"], args["lbx"], args["ubx"])
         resume = dict(args, x0=np.clip(np.asarray(first.out["x"]).ravel(), lbx, ubx), lbx=lbx, ubx=ubx,
                       lam_x0=first.out["lam_x"], lam_g0=first.out["lam_g"])
-        left = int(self.options.max_iterations) - int(first.stats.get("iter_count", 0))
-        seconds = float(self.options.time_cap_s) - first.wall_s
         plateau, self.watch.plateau = self.watch.plateau, None
         try:
             return self._ipopt(self.effort_solver, resume, args["lbg"], args["ubg"],
                                f"{title}: the effort, τ_ext held", StallRule(min_iterations=10 ** 9),
-                               self._warm_hessian, budget=(max(left, 1), max(seconds, 1.0)))
+                               self._warm_hessian, budget=budget)
         finally:
             self.watch.plateau = plateau
 

@@ -157,3 +157,17 @@ def test_inverse_effort_stage_splits_the_load_by_strength(monkeypatch):
     np.testing.assert_allclose(first.tau_ext, sol.tau_ext, atol=1e-6)       # the residual is the same
     effort = lambda s: s.objective["effort"]  # noqa: E731
     assert effort(sol) < 0.99 * effort(first)                              # 0.0160 against 0.0169
+
+
+def test_inverse_effort_stage_keeps_within_the_budget_and_the_first_point_when_cut():
+    """The effort stage gets what the first stage left of max_iterations; cut
+    short, it is reported and the first stage's point is kept."""
+    tr = _two_muscle_hold(41)
+    full = IpoptSolver(tr).solve(fix_motion=True, mode="inverse").solution
+    n_first = full.iterations - full.stats["effort_stage"]["iterations"]
+    solver = dataclasses.replace(tr.problem.options.solver, max_iterations=n_first + 2)
+    cut = IpoptSolver(_two_muscle_hold(41), solver).solve(fix_motion=True, mode="inverse").solution
+    stage = cut.stats["effort_stage"]
+    assert stage["iterations"] <= 2 and not stage["used"] and stage["status"] == "Maximum_Iterations_Exceeded"
+    assert cut.converged and cut.iterations <= n_first + 2
+    assert np.all(cut.activations[10:-3, 1] / cut.activations[10:-3, 0] < 1.5)   # the first stage's split

@@ -68,7 +68,7 @@ def _report(out, metrics: dict) -> None:
 def register(sub) -> None:
     p = sub.add_parser("convert", help="convert a motion into one the (changed) body can perform")
     p.add_argument("model", help="'default', a native model (.json) or an OpenSim model (.osim)")
-    p.add_argument("motion", help="a built-in motion (front-kick, side-kick, walk, soccer-kick, soccer-kick-capture) or a .mot/.sto file")
+    p.add_argument("motion", help="a built-in motion (front-kick, side-kick, walk, walk-two-cycles, soccer-kick, soccer-kick-capture) or a .mot/.sto file")
     p.add_argument("--options", help="conversion options (YAML)")
     p.add_argument("-o", "--out", required=True, help="result folder")
     p.add_argument("--t0", type=numbers.seconds, metavar="S", help="first time of the window")

@@ -89,7 +89,7 @@ def register(sub) -> None:
                                    "from the previous repetition, N times; each repetition is checkpointed "
                                    "in the output folder (see docs/fatigue.md).")
     p.add_argument("model", help="'default', a native model (.json) or an OpenSim model (.osim)")
-    p.add_argument("motion", help="a built-in motion (front-kick, side-kick, walk, soccer-kick, soccer-kick-capture) or a .mot/.sto file")
+    p.add_argument("motion", help="a built-in motion (front-kick, side-kick, walk, walk-two-cycles, soccer-kick, soccer-kick-capture) or a .mot/.sto file")
     p.add_argument("--repetitions", "-n", type=int, required=True, help="number of repetitions (≥ 1)")
     p.add_argument("--fatigue-model", choices=list(MODELS), default="giat",
                    help="giat: the paper's pH model; 3cc-r: three compartments with rest recovery")

@@ -39,7 +39,7 @@ class MotionImport:
 
 @dataclass(frozen=True)
 class MotionBlock:
-    """Exactly one of ``builtin`` (front-kick, side-kick, walk, soccer-kick, soccer-kick-capture), ``file``
+    """Exactly one of ``builtin`` (front-kick, side-kick, walk, walk-two-cycles, soccer-kick, soccer-kick-capture), ``file``
     (model coordinates, .mot/.sto) or ``import``; the window ``t0``–``t1``
     (s, the capture's own times), a contact phase file, whether
     coordinates the file lacks are held at their defaults, and ``baseline``:

@@ -20,7 +20,7 @@ def test_list_names_models_motions_bodies_and_scenarios(capsys):
     assert main(["list", "--json"]) == 0
     rows = json.loads(capsys.readouterr().out)
     assert rows["models"][0] == "default"
-    assert rows["motions"] == ["front-kick", "side-kick", "walk", "soccer-kick", "soccer-kick-capture"]
+    assert rows["motions"] == ["front-kick", "side-kick", "walk", "walk-two-cycles", "soccer-kick", "soccer-kick-capture"]
     assert rows["bodies"] == ["skinny", "macho", "more_macho", "child", "giant", "limp", "slope"]
     assert "scenarios/paper/kick_skinny.yaml" in rows["scenarios"]
     assert "scenarios/real/gait_limp.yaml" in rows["scenarios"]

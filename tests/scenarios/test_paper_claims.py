@@ -1,7 +1,8 @@
 """The paper's claims that hold on the built-in motions, each measured by
 ``ocp reproduce`` (the same scenario files, claims and summary as ``make
 reproduce``): the spring pulls the side kick down, the child and the giant
-convert feasibly, and every converted motion is feasible.  The task block's
+convert feasibly, the limp steps asymmetrically, and every converted motion
+is feasible.  The task block's
 effector numbers are checked against the solution's own foot points."""
 from __future__ import annotations
 
@@ -17,7 +18,7 @@ from ocp.model.store import load_model
 from ocp.physics.skeleton import Skeleton
 from ocp.scenario.claims import HEIGHT_M
 
-RUN = ("side_kick", "side_kick_spring", "kick_child", "kick_giant")
+RUN = ("side_kick", "side_kick_spring", "kick_child", "kick_giant", "gait_normal", "gait_limp")
 
 
 @pytest.fixture(scope="module")
@@ -67,6 +68,26 @@ def test_every_converted_motion_is_feasible(reproduced, name):
     assert e["pass"] is True, m
     assert m["converged"] is True and m["tau_ext_rms"] < 0.1 and m["balance_residual_rms"] < 0.1
     assert m["ground_penetration_max_m"] < 0.005
+
+
+def test_the_limp_steps_asymmetrically_with_its_feet_still(reproduced):
+    """The walk's footprints are free (scenarios/paper/_gait.yaml): with the
+    right leg at a fifth, the steps come out unequal where the default
+    body's are equal, and every contact point still stays on one spot of
+    the ground through each of its phases (without the drift goal on free
+    footprints the limp's feet slid 23 mm RMS)."""
+    out, entries = reproduced
+    e = _entry(entries, "gait_limp", "right/left")
+    normal, limp = e["measured"]["asymmetry_normal"], e["measured"]["asymmetry_limp"]
+    print("step-length asymmetry normal / limp:", normal, limp)
+    assert e["pass"] is True
+    assert normal["step_length_m"] < 0.02 and limp["step_length_m"] > normal["step_length_m"] + 0.05
+    for name in ("gait_normal", "gait_limp"):
+        sol = Solution.load(out / name / "solution")
+        for ph in json.loads((out / name / "problem.json").read_text())["contacts"]:
+            on = (sol.s >= ph["start"]) & (sol.s <= ph["end"])
+            xz = sol.contact_positions[on, sol.contact_points.index(ph["point"])][:, [0, 2]]
+            assert np.linalg.norm(xz - xz.mean(axis=0), axis=1).max() < 0.002, (name, ph)
 
 
 def test_the_task_block_measures_the_effector_on_the_solution(reproduced):

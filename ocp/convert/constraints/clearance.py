@@ -6,6 +6,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .base import PointConstraint
+from .footprints import Footprints
 
 
 @dataclass(frozen=True)
@@ -40,13 +41,18 @@ class GroundClearance(PointConstraint):
     def active(self, tr) -> np.ndarray:
         """Off the ground: never touching, or outside its contact phases;
         with ``footprints: penalty`` every point always (nothing else holds
-        a point in contact out of the floor)."""
+        a point in contact out of the floor), with ``free`` also in contact
+        between the points where its footprint is a row."""
         names = [c.name for c in tr.model.contact_points]
         out = np.ones((len(names), tr.N), bool)
-        if tr.problem.options.contact.footprints == "penalty":
+        footprints = tr.problem.options.contact.footprints
+        if footprints == "penalty":
             return out
+        # free footprints are rows at one point per span only (Footprints):
+        # in between, a point in contact is kept out of the floor here
+        between = ~Footprints().held_points(tr) if footprints == "free" else np.zeros(tr.N, bool)
         for k, name in enumerate(tr.contact_points):
-            out[names.index(name)] = ~tr.active[:, k]
+            out[names.index(name)] = ~tr.active[:, k] | between
         return out
 
     def row_label(self, tr, i: int) -> str:

@@ -14,8 +14,9 @@
   the footprint drift with ``contact.footprints: penalty``, where it stands
   in for the footprint constraints and keeps its full weight.
 
-With ``contact.footprints: free`` the footprints are variables and the drift
-penalty, which needs a known footprint, is left out.  Goals of weight 0 are
+With ``contact.footprints: free`` the footprints are variables, and the drift
+is taken from them: a foot that stays on its (free) footprint at the rows,
+once per span, stays there in between too.  Goals of weight 0 are
 left out.  ``goals:`` in the options adds goals by name or changes a
 preset goal's weight.
 """
@@ -53,13 +54,11 @@ def goals_of(options) -> tuple[Goal, ...]:
     if options.objective == "paper":
         r = 1.0 / w.residual
         goals = [Residual(1.0), Effort(PAPER_EFFORT), Actuator(r * w.actuator), ContactDistribution(r * w.contact)]
-        if footprints != "free":
-            goals.append(Footprint(w.footprint if footprints == "penalty" else r * w.footprint))
+        goals.append(Footprint(w.footprint if footprints == "penalty" else r * w.footprint))
     else:
         goals = [Residual(w.residual), Tracking(w.tracking), Effort(w.effort), Actuator(w.actuator),
                  ContactDistribution(w.contact)]
-        if footprints != "free":
-            goals.append(Footprint(w.footprint))
+        goals.append(Footprint(w.footprint))
         goals.append(Duration(w.duration))
     if w.ends:
         # relative to J as in the tracking objective (the paper's: J alone at weight 1)

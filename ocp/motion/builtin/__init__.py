@@ -62,6 +62,10 @@ captured (``soccer-kick-capture``) and converted once on the default body
 (``soccer-kick``, the feasible baseline); stored clips only, with their
 provenance in ``data/PROVENANCE.md``; ``tools/make_soccer_kick.py`` makes them.
 
+**Repeated**: ``walk-two-cycles`` is the walk's cycle twice in a row
+(:mod:`.cycles`), so that both feet strike after the start and both sides'
+step lengths are measured.
+
 Modules: :mod:`.recipe` (what a recipe holds), :mod:`.kicks` and
 :mod:`.walk` (the recipes), :mod:`.grounding` and :mod:`.gait_grounding` (the
 optimiser), :mod:`.captured` (the captured ones), :mod:`.stored` (the clips
@@ -75,6 +79,7 @@ from ...errors import MotionError
 from ...model.types import Model
 from .captured import CAPTURED
 from .clip import BuiltinMotion
+from .cycles import repeated
 from .gait_grounding import ground_gait
 from .grounding import ground_standing
 from .kicks import FRONT_KICK, SIDE_KICK
@@ -82,8 +87,11 @@ from .stored import load_stored
 from .walk import WALK
 
 RECIPES = {"front-kick": FRONT_KICK, "side-kick": SIDE_KICK, "walk": WALK}
-#: Every built-in motion's name: those made from recipes, then those taken from captures.
-NAMES = tuple(RECIPES) + tuple(CAPTURED)
+#: name: (the looping motion repeated, how many times, description)
+REPEATED = {"walk-two-cycles": ("walk", 2, "two level walking cycles at 1.2 m/s (the built-in walk "
+                                "twice in a row), from right heel strike to the third")}
+#: Every built-in motion's name: those made from recipes, their repetitions, then those taken from captures.
+NAMES = tuple(RECIPES) + tuple(REPEATED) + tuple(CAPTURED)
 
 
 def builtin_names() -> tuple[str, ...]:
@@ -96,6 +104,9 @@ def make_motion(name: str, model: Model, *, regenerate: bool = False) -> Builtin
     (about two minutes)."""
     if name in CAPTURED:
         return _captured(name, model)
+    if name in REPEATED:
+        base, n, description = REPEATED[name]
+        return repeated(make_motion(base, model, regenerate=regenerate), model, n, name, description)
     try:
         recipe = RECIPES[name]
     except KeyError:

@@ -165,8 +165,10 @@ class MuscleOptions:
 class ContactOptions:
     """Ground contact: μ of the friction pyramid, and the footprints: "fixed"
     where the capture put them (the paper's constraint; hard constraints once
-    per span plus the footprint penalty), "free" (they may move but stay still
-    while in contact), or "penalty" (only the penalty — what the paper's BFGS
+    per span plus the footprint penalty), "free" (each phase's footprint a
+    variable on the ground: x and z free, its height its own; held once per
+    span, the penalty measuring the drift from it and ground clearance
+    keeping the point out of the floor in between), or "penalty" (only the penalty — what the paper's BFGS
     can do, so the two methods can be compared on one objective).  These
     hold a built-in motion's own phases; ``detected_footprints`` holds the
     phases of a captured file — detected, or given in a ``--contacts`` file

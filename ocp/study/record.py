@@ -21,6 +21,7 @@ import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
+from ..analysis.frames import frame_feet, frame_times
 from ..analysis.task import task_metrics
 from ..config import dump_yaml
 from ..convert.goals.presets import goals_of
@@ -68,8 +69,7 @@ class RunRecord:
 def motion_table(sol: Solution, n: int | None = None) -> CoordinateTable:
     """The solution's motion sampled on a uniform grid (radians)."""
     tr = sol.trajectory()
-    n = n or max(2, int(round(sol.duration * 100)) + 1)
-    t = tr.times(n)
+    t = tr.times(n) if n else frame_times(sol)
     return CoordinateTable(time=t, labels=sol.coordinates, data=tr.q(t), in_degrees=False,
                            name=f"ocp {sol.mode}")
 
@@ -102,9 +102,15 @@ def _nulls(value):
     return value
 
 
-def run_metrics(sol: Solution, model, *, effector: str | None = None) -> dict:
-    """metrics.json's content: the solution's metrics and the task block."""
-    metrics = sol.metrics()
+def run_metrics(sol: Solution, model, *, effector: str | None = None, phases=()) -> dict:
+    """metrics.json's content: the solution's metrics, the feet in the
+    written frames (ocp.analysis.frames; ``phases`` the contact phases as
+    solved) and the task block."""
+    metrics = {}
+    for key, value in sol.metrics().items():
+        metrics[key] = value
+        if key == "ground_penetration_max_m":
+            metrics.update(frame_feet(model, sol, phases))
     metrics["task"] = task_metrics(model, sol, effector=effector)
     return _nulls(metrics)
 
@@ -143,7 +149,8 @@ def write_record(out: Path, sol: Solution, problem: ConversionProblem, extra: di
     files += write_opensim_files(out, sol, problem.model)
     info = problem_info(problem, dict(extra or {}, notes=list(notes)))
     files.append(atomic_write_text(out / "problem.json", json.dumps(info, indent=1, default=list)))
-    metrics = run_metrics(sol, problem.model, effector=effector)
+    solved = [replace(ph, slides=problem.options.contact.slides(ph)) for ph in problem.contacts]
+    metrics = run_metrics(sol, problem.model, effector=effector, phases=solved)
     metrics.update({k: v for k, v in (extra or {}).items() if k.startswith("wall_")})
     files.append(atomic_write_text(out / MARKER, json.dumps(metrics, indent=1)))
     return RunRecord(out, sol, metrics, tuple(Path(f) for f in files), tuple(notes))

@@ -15,6 +15,7 @@ import pytest
 from ocp.cli.main import main
 from ocp.convert.solution import Solution
 from ocp.model.store import load_model
+from ocp.motion.sto import read_sto
 from ocp.physics.skeleton import Skeleton
 from ocp.scenario.claims import HEIGHT_M
 
@@ -114,3 +115,37 @@ def test_the_task_block_measures_the_effector_on_the_solution(reproduced):
     assert 0.0 < task["effector_min_height_m"] < task["effector_peak_height_m"]
     assert 0.0 < task["torso_sway_deg"] < 90.0
     assert task["stance_time_s"] is None and task["step_length_m"] is None     # a kick is not gait
+
+
+@pytest.mark.parametrize("name", ["side_kick", "gait_limp"])
+def test_the_feet_in_the_written_frames_are_reported(reproduced, name):
+    """metrics.json's frame numbers (ocp.analysis.frames) are those of
+    motion.mot itself: its frames read back, through the model's own
+    kinematics, the lowest contact point and the farthest a held point
+    moves over its phase."""
+    out, _ = reproduced
+    run = out / name
+    metrics = json.loads((run / "metrics.json").read_text())
+    model = load_model(run / "model.json")
+    sol = Solution.load(run / "solution")
+    table = read_sto(run / "motion.mot").to_radians(
+        [c for c, r in zip(sol.coordinates, sol.rotational) if r])
+    q = np.column_stack([table.column(c) for c in model.independent_coordinates])
+    sk = Skeleton(model)
+    qs = ca.SX.sym("q", len(model.independent_coordinates))
+    poses = sk.body_poses(qs)
+    feet = ca.Function("feet", [qs], [ca.horzcat(*[sk.point_position(poses, c.body, c.location)
+                                                    for c in model.contact_points])])
+    P = np.stack([np.asarray(feet(row)) for row in q])            # (frames, 3, points)
+    deepest = max(0.0, sol.ground_height - float(P[:, 1, :].min()))
+    assert metrics["ground_penetration_frames_max_m"] == pytest.approx(deepest, abs=1e-6)
+    s = (table.time - table.time[0]) / (table.time[-1] - table.time[0])
+    names = [c.name for c in model.contact_points]
+    drift = 0.0
+    for ph in json.loads((run / "problem.json").read_text())["contacts"]:
+        on = (s >= ph["start"]) & (s <= ph["end"])
+        if ph["slides"] or on.sum() < 2:
+            continue
+        xz = P[on][:, [0, 2], names.index(ph["point"])]
+        drift = max(drift, float(np.linalg.norm(xz - xz.mean(axis=0), axis=1).max()))
+    assert metrics["footprint_drift_frames_max_m"] == pytest.approx(drift, abs=1e-6)

@@ -184,8 +184,7 @@ def assemble(tr) -> dict:
     x, p, Y, PP, parts, f, f_end = (ev[k] for k in ("x", "p", "Y", "PP", "parts", "f", "f_end"))
     G = map_points(tr, pw["F"])(Y, PP)[0]
     sel = _selection(tr, ng)
-    g_glob = ca.vertcat(*[c.rows(tr, parts) for c in tr.global_constraints]) if tr.global_constraints \
-        else ca.MX(0, 1)
+    g_glob = global_rows(tr, parts)
     g = ca.vertcat(ca.vec(G)[sel], g_glob)
     lbg, ubg = tr.row_bounds()
     # ---- exact derivatives by the chain rule through y(x)
@@ -194,7 +193,7 @@ def assemble(tr) -> dict:
     JG = map_points(tr, pw["J"])(Y, PP)
     GPHI = map_points(tr, pw["grad"])(Y, PP)
     Jblk = ca.diagcat(*ca.horzsplit(JG, ny))
-    jac_g = ca.vertcat(ca.mtimes(Jblk, S)[sel, :], ca.jacobian(g_glob, x))
+    jac_g = ca.vertcat(ca.mtimes(Jblk, S)[sel, :], global_jacobian(tr, parts, x))
     grad_f = ca.mtimes(S.T, ca.vec(GPHI))
     if f_end is not None:
         grad_f = grad_f + ca.gradient(f_end, x)
@@ -229,7 +228,7 @@ def _hessian_of_lagrangian(tr, point_H, x, p, parts, Y, PP, S, sel, ng, f_end, g
     if f_end is not None:
         H = H + lam_f * ca.hessian(f_end, x)[0]
     if g_glob.numel():
-        H = H + ca.hessian(ca.dot(lam_g[len(sel):], g_glob), x)[0]
+        H = H + global_hessian(tr, parts, x, lam_g[len(sel):])
     return ca.Function("nlp_hess_l", [x, p, lam_f, lam_g], [ca.triu(H)],
                        ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
 
@@ -245,10 +244,60 @@ def lagrangian_hessian(tr, hessian: str) -> ca.Function:
     p = ca.MX.sym("p", tr.p_layout.n)
     Y, PP, parts = tr.x_local_vectors(x, p)
     S = ca.jacobian(ca.vec(Y), x)
-    g_glob = ca.vertcat(*[c.rows(tr, parts) for c in tr.global_constraints]) if tr.global_constraints \
-        else ca.MX(0, 1)
+    g_glob = global_rows(tr, parts)
     return _hessian_of_lagrangian(tr, pw["H"], x, p, parts, Y, PP, S, _selection(tr, pw["n_g"]), pw["n_g"],
                                   terminal_expr(tr, parts), g_glob)
+
+
+def global_rows(tr, parts) -> ca.MX:
+    """The global constraints' rows, one after the other."""
+    rows = [c.rows(tr, parts) for c in tr.global_constraints]
+    return ca.vertcat(*rows) if rows else ca.MX(0, 1)
+
+
+def global_jacobian(tr, parts, x) -> ca.MX:
+    """∂(global rows)/∂x: of a pointwise constraint per instant, by the
+    pose, chained through the poses' (constant) Jacobian; by AD through x
+    for the others."""
+    blocks = []
+    for c in tr.global_constraints:
+        pw = c.pointwise(tr, parts)
+        if pw is None:
+            blocks.append(ca.jacobian(c.rows(tr, parts), x))
+            continue
+        fn, B, kept = pw
+        Q = ca.mtimes(B, parts["C"]).T                               # (nq × n), linear in x
+        q = ca.SX.sym("q", Q.size1())
+        jq = ca.Function(f"{fn.name()}_jacobian", [q], [ca.jacobian(fn(q), q)])
+        Jq = jq.map(Q.size2())(Q)                                    # (m × nq·n)
+        J = ca.mtimes(ca.diagcat(*ca.horzsplit(Jq, Q.size1())), ca.jacobian(ca.vec(Q), x))
+        blocks.append(J[kept, :])
+    return ca.vertcat(*blocks) if blocks else ca.MX(0, x.numel())
+
+
+def global_hessian(tr, parts, x, lam) -> ca.MX:
+    """∂²(lam · global rows)/∂x², of a pointwise constraint per instant as
+    in :func:`global_jacobian`."""
+    H, offset = ca.MX(x.numel(), x.numel()), 0
+    for c in tr.global_constraints:
+        n = c.size(tr)
+        mu = lam[offset:offset + n]
+        offset += n
+        pw = c.pointwise(tr, parts)
+        if pw is None:
+            H = H + ca.hessian(ca.dot(mu, c.rows(tr, parts)), x)[0]
+            continue
+        fn, B, kept = pw
+        Q = ca.mtimes(B, parts["C"]).T
+        nq, m, npts = Q.size1(), fn.size1_out(0), Q.size2()
+        q, w = ca.SX.sym("q", nq), ca.SX.sym("w", m)
+        hq = ca.Function(f"{fn.name()}_hessian", [q, w], [ca.hessian(ca.dot(w, fn(q)), q)[0]])
+        # the kept rows' multipliers back in their places of vec(fn.map(n)(Q))
+        place = ca.DM(ca.Sparsity.triplet(m * npts, len(kept), kept, list(range(len(kept)))), 1.0)
+        Hq = hq.map(npts)(Q, ca.reshape(ca.mtimes(place, mu), m, npts))   # (nq × nq·n)
+        SQ = ca.jacobian(ca.vec(Q), x)
+        H = H + ca.mtimes([SQ.T, ca.diagcat(*ca.horzsplit(Hq, nq)), SQ])
+    return H
 
 
 def report_function(tr, x, p, Y, PP, parts) -> ca.Function:

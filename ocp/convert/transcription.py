@@ -38,7 +38,9 @@ from ..physics.hill import HillSettings
 from ..physics.path_fit.cache import fit_for_motion
 from ..physics.skeleton import Skeleton
 from .assembly import assemble, evaluation
+from .between import CheckPoints
 from .constraints import constraints_of
+from .constraints.clearance import BetweenClearance
 from .goals import goals_of
 from .layout import Block, Layout
 from .point import Counts, PointSpace, Scales
@@ -123,7 +125,9 @@ class BSplineCollocation:
         self.goals = goals_of(problem.options)
         self.states = states_of(problem.options, self)
         self.constraints = constraints_of(problem.options) + tuple(StateDynamics(s) for s in self.states)
-        self.global_constraints = tuple(StateQuadrature(s) for s in self.states)
+        between = BetweenClearance.from_options(problem.options) if self.model.contact_points else None
+        self.global_constraints = tuple(StateQuadrature(s) for s in self.states) + (
+            (between,) if between is not None else ())
         self.capture_coefficients = self._refit_capture()
         self.q_capture = cap.q(cap.t0 + self.s * cap.duration).T  # (nq, N)
         #: the capture's first and last poses (s = 0, 1), for the ends goal: the
@@ -155,6 +159,11 @@ class BSplineCollocation:
         return np.linalg.lstsq(B, cap.q(cap.t0 + s_fine * cap.duration), rcond=None)[0]
 
     # ------------------------------------------------------------------ layouts
+    @cached_property
+    def check_points(self) -> CheckPoints:
+        """The spans' ends and middles, where the feet are checked too."""
+        return CheckPoints(self)
+
     @property
     def free_footprints(self) -> bool:
         return self.problem.options.contact.footprints == "free"

@@ -149,3 +149,6 @@ def test_the_feet_in_the_written_frames_are_reported(reproduced, name):
         xz = P[on][:, [0, 2], names.index(ph["point"])]
         drift = max(drift, float(np.linalg.norm(xz - xz.mean(axis=0), axis=1).max()))
     assert metrics["footprint_drift_frames_max_m"] == pytest.approx(drift, abs=1e-6)
+    # held out of the floor between the collocation points too (ocp.convert.between):
+    # without, the limp's right toe stood 42 mm below it at the first frame
+    assert deepest < 0.005

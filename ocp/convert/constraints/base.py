@@ -70,6 +70,13 @@ class GlobalConstraint:
     def rows(self, tr, parts) -> ca.MX:
         return ca.MX(0, 1)
 
+    def pointwise(self, tr, parts):
+        """(fn, B, kept) when the rows are ``vec(fn.map(n)((B C)ᵀ))[kept]``
+        — one SX function of the pose at each of n instants, C the spline
+        coefficients — so that their derivatives are taken in SX of C, with
+        their true sparsity; None: by AD of :meth:`rows` through x."""
+        return None
+
     def bounds(self, tr) -> tuple[np.ndarray, np.ndarray]:
         z = np.zeros(self.size(tr))
         return z, z.copy()

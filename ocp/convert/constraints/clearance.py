@@ -3,9 +3,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import casadi as ca
 import numpy as np
 
-from .base import PointConstraint
+from .base import GlobalConstraint, PointConstraint
 from .footprints import Footprints
 
 
@@ -57,3 +58,54 @@ class GroundClearance(PointConstraint):
 
     def row_label(self, tr, i: int) -> str:
         return f"{tr.model.contact_points[i].name}.y"
+
+
+#: how far below the ground a contact point may dip at a check point: held
+#: exactly there, the front kick's support foot (0.25 mm under the plane
+#: between its footprint rows, as made) bound its spline everywhere: 18 → 78
+#: iterations, tracking 0.08° → 0.94° RMS
+BETWEEN_TOLERANCE_M = 0.002
+
+
+@dataclass(frozen=True)
+class BetweenClearance(GlobalConstraint):
+    """y ≥ ground + clearance for every contact point of the model at the
+    check points between the collocation points (ocp.convert.between) —
+    touching or not: a point in contact is held on the ground by its
+    footprint at the points, and may not sink in between either."""
+    name = "ground_clearance_between"
+    meaning = "contact points at or above the ground plane between the collocation points"
+    binds_held_motion = False
+    ground_height_m: float = 0.0
+    clearance_m: float = 0.0
+
+    @classmethod
+    def from_options(cls, options):
+        c = options.contact
+        return cls(c.ground_height_m, c.clearance_m) if c.ground_clearance else None
+
+    def _selection(self, tr) -> list[int]:
+        """Indices into vec(heights) (n_feet × n) of the checked rows."""
+        return np.flatnonzero(tr.check_points.rows(tr).T.ravel()).tolist()
+
+    def size(self, tr) -> int:
+        return len(self._selection(tr))
+
+    def rows(self, tr, parts):
+        return ca.vec(tr.check_points.heights(parts["C"]))[self._selection(tr)]
+
+    def pointwise(self, tr, parts):
+        """(the rows as one function of a check point's pose, the basis at
+        the check points, the rows kept): the derivatives are taken in SX
+        of the coefficients (ocp.convert.assembly.global_jacobian)."""
+        chk = tr.check_points
+        return chk.height, chk.B, self._selection(tr)
+
+    def bounds(self, tr):
+        n = self.size(tr)
+        return np.full(n, self.ground_height_m + self.clearance_m - BETWEEN_TOLERANCE_M), np.full(n, np.inf)
+
+    def row_label(self, tr, i: int) -> str:
+        chk = tr.check_points
+        j, k = divmod(self._selection(tr)[i], chk.n_feet)
+        return f"{tr.model.contact_points[k].name}.y at s = {chk.s[j]:.3f}"

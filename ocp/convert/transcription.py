@@ -125,7 +125,9 @@ class BSplineCollocation:
         self.goals = goals_of(problem.options)
         self.states = states_of(problem.options, self)
         self.constraints = constraints_of(problem.options) + tuple(StateDynamics(s) for s in self.states)
-        between = BetweenClearance.from_options(problem.options) if self.model.contact_points else None
+        # held motion (inverse mode): the motion is data, its feet are not solved for
+        between = BetweenClearance.from_options(problem.options) \
+            if self.model.contact_points and not self.held_motion else None
         self.global_constraints = tuple(StateQuadrature(s) for s in self.states) + (
             (between,) if between is not None else ())
         self.capture_coefficients = self._refit_capture()

@@ -12,6 +12,7 @@ import numpy as np
 
 from ocp.convert.between import CHECK_BAND_M
 from ocp.convert.constraints.clearance import BETWEEN_TOLERANCE_M, BetweenClearance
+from ocp.convert.transcription import BSplineCollocation
 
 from ..analytic.test_nlp_derivatives import small_problem
 
@@ -35,7 +36,9 @@ def test_points_in_contact_or_near_the_floor_are_checked():
     on = np.zeros_like(H, bool)
     for ph in tr.problem.contacts:
         on[names.index(ph.point)] |= (chk.s >= ph.start) & (chk.s <= ph.end)
-    expected = on | (H < CHECK_BAND_M)
+    expected = (H < CHECK_BAND_M) & ~on              # fixed footprints hold the points in contact
+    free = small_problem("free", "tracking")
+    np.testing.assert_array_equal(free.check_points.rows(free), on | (H < CHECK_BAND_M))
     np.testing.assert_array_equal(chk.rows(tr), expected)
     c = _between(tr)
     assert c.size(tr) == int(expected.sum()) > 0
@@ -59,3 +62,10 @@ def test_the_bound_follows_the_ground_and_the_option():
     assert (c.ground_height_m, c.clearance_m) == (0.05, 0.01)
     off = replace(opts, contact=replace(opts.contact, ground_clearance=False))
     assert BetweenClearance.from_options(off) is None
+
+
+def test_a_held_motion_has_no_rows_between_the_points():
+    """Inverse mode holds the motion: its feet are data there, not solved for."""
+    tr = small_problem("fixed", "tracking")
+    held = BSplineCollocation(tr.problem, held_motion=True)
+    assert not any(isinstance(c, BetweenClearance) for c in held.global_constraints)

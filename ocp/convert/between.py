@@ -50,21 +50,19 @@ class CheckPoints:
         self.height = ca.Function("check_height", [q], [h])
 
     def rows(self, tr) -> np.ndarray:
-        """(n_feet × n) where a contact point is checked: off the ground
-        (not in one of its contact phases) and, in the capture, lower than
-        CHECK_BAND_M above the plane; in contact too unless its footprint is
-        fixed (``footprints: fixed``: its rows and the footprint goal at
-        weight 10 hold it there; measured ≤ 0.14 mm below the floor in every
-        kick's frames, and checking it cost the front kick 4 iterations of
-        18).  A foot far above the floor cannot reach it between two points."""
+        """(n_feet × n) where a contact point is checked: in one of its
+        contact phases, or lower than CHECK_BAND_M above the plane in the
+        capture.  A foot far above the floor cannot reach it between two
+        points.  Points in contact count whatever holds their footprints:
+        left to its fixed footprints' rows, the 30° slope walk's feet sank
+        9.7 mm between them (checked, 1.9 mm; it costs the front kick 4
+        iterations of 18)."""
         names = [c.name for c in tr.model.contact_points]
         on = np.zeros((self.n_feet, self.n), bool)
         for ph in tr.problem.contacts:
             on[names.index(ph.point)] |= (self.s >= ph.start) & (self.s <= ph.end)
         low = np.asarray(self.height.map(self.n)(self.poses(ca.DM(tr.capture_coefficients)))) \
             < tr.problem.options.contact.ground_height_m + CHECK_BAND_M
-        if tr.problem.options.contact.footprints == "fixed":
-            return low & ~on
         return low | on
 
     def poses(self, C) -> ca.MX:

@@ -36,9 +36,8 @@ def test_points_in_contact_or_near_the_floor_are_checked():
     on = np.zeros_like(H, bool)
     for ph in tr.problem.contacts:
         on[names.index(ph.point)] |= (chk.s >= ph.start) & (chk.s <= ph.end)
-    expected = (H < CHECK_BAND_M) & ~on              # fixed footprints hold the points in contact
-    free = small_problem("free", "tracking")
-    np.testing.assert_array_equal(free.check_points.rows(free), on | (H < CHECK_BAND_M))
+    expected = on | (H < CHECK_BAND_M)
+    assert (on & ~(H < CHECK_BAND_M)).any() or (~on & (H < CHECK_BAND_M)).any()   # both reasons count
     np.testing.assert_array_equal(chk.rows(tr), expected)
     c = _between(tr)
     assert c.size(tr) == int(expected.sum()) > 0

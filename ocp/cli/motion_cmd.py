@@ -26,7 +26,9 @@ from __future__ import annotations
 import argparse
 import importlib
 import math
+from pathlib import Path
 
+from ..errors import MotionError
 from . import json_out, numbers
 
 # Further `ocp motion` actions live in their own modules, each exposing
@@ -42,8 +44,10 @@ def register(subparsers) -> None:
                                 parser_class=type(parser))
     sub.required = True
 
-    info = sub.add_parser("info", help="summarise a .mot/.sto/.trc/.c3d/.bvh/.amc/.xml file")
-    info.add_argument("file", help="motion file")
+    info = sub.add_parser("info", help="summarise a .mot/.sto/.trc/.c3d/.bvh/.amc/.xml file, or a "
+                                       "built-in motion")
+    info.add_argument("file", help="motion file, or a built-in motion's name (its own contact "
+                                   "phases are listed)")
     info.add_argument("--skeleton", metavar="FILE.asf",
                       help="ASF skeleton (needed for .amc files)")
     info.add_argument("--json", action="store_true", help="print the summary as JSON")
@@ -98,14 +102,24 @@ def register(subparsers) -> None:
 
 def _info(args: argparse.Namespace) -> int:
     from ..motion.read import motion_info  # start-up
+    from ..motion.builtin import builtin_names  # start-up
+    from ..motion.source import is_builtin  # start-up
 
-    info = motion_info(args.file, skeleton=args.skeleton)
-    if args.model:
-        info["contact_phases"] = contact_phases(args.file, args.model, skeleton=args.skeleton)
+    if is_builtin(args.file):
+        info = builtin_info(args.file, args.model or "default")
+    elif not Path(args.file).suffix and not Path(args.file).exists():
+        raise MotionError("no such file, nor a built-in motion (" + ", ".join(builtin_names()) + ")",
+                          source=args.file)
+    else:
+        info = motion_info(args.file, skeleton=args.skeleton)
+        if args.model:
+            info["contact_phases"] = contact_phases(args.file, args.model, skeleton=args.skeleton)
     if args.json:
         print(json_out.dumps(info, indent=2))
         return 0
     print(f"{info['path']}: {info['format']}")
+    if info.get("description"):
+        print(f"  {info['description']}")
     print(f"  frames      {info['frames']}")
     for key, label, unit in (("rate_hz", "rate", "Hz"), ("duration_s", "duration", "s")):
         value = info[key]
@@ -125,6 +139,23 @@ def _info(args: argparse.Namespace) -> int:
         print(f"  contact     {ph['point']}: {ph['t_start']:.3f}–{ph['t_end']:.3f} s at "
               + ", ".join(f"{v:.3f}" for v in ph["footprint"]) + (" (slides)" if ph.get("slides") else ""))
     return 0
+
+
+def builtin_info(name: str, model_spec) -> dict:
+    """The summary of a built-in motion on the model (the default one): as
+    a file's, with its description and its own contact phases, in seconds."""
+    from ..model import load_model  # start-up
+    from ..motion.builtin import make_motion  # start-up
+
+    motion = make_motion(name, load_model(model_spec))
+    t = motion.times
+    duration = float(t[-1] - t[0])
+    return {"format": "built-in motion", "path": name, "description": motion.description,
+            "frames": int(len(t)), "rate_hz": (len(t) - 1) / duration if duration > 0 else None,
+            "duration_s": duration, "channels": list(motion.coordinates), "warnings": [],
+            "contact_phases": [{"point": c.point, "t_start": float(t[0] + c.start * duration),
+                                "t_end": float(t[0] + c.end * duration), "footprint": list(c.footprint),
+                                "slides": c.slides} for c in motion.contacts]}
 
 
 def contact_phases(path, model_spec, *, skeleton=None) -> list[dict]:

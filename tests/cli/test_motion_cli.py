@@ -72,3 +72,20 @@ def test_unknown_and_missing_files(tmp_path, capsys):
     assert rc == 2 and len(lines) == 1 and "unknown motion file type '.fbx'" in lines[0]
     rc, lines = _error(capsys, ["motion", "info", str(tmp_path / "nothing.trc")])
     assert rc == 2 and lines == [f"ocp: error: {tmp_path / 'nothing.trc'}: file not found"]
+
+
+def test_info_describes_a_built_in_motion(capsys):
+    """A built-in motion's name: its description, frames and its own contact
+    phases (in seconds), as a file's summary; a name that is neither a file
+    nor a built-in is one line naming the built-ins."""
+    assert main(["motion", "info", "walk-two-cycles", "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["format"] == "built-in motion" and info["frames"] == 221
+    assert abs(info["duration_s"] - 2.2) < 1e-9 and len(info["channels"]) == 23
+    right_heels = [p for p in info["contact_phases"] if p["point"] == "heel_medial_r"]
+    assert [round(p["t_start"], 3) for p in right_heels] == [0.0, 1.1]       # a strike each cycle
+    assert main(["motion", "info", "walk"]) == 0
+    assert "one level walking cycle" in capsys.readouterr().out
+    assert main(["motion", "info", "no-such-motion"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "walk-two-cycles" in err[0] and "no-such-motion" in err[0]

@@ -27,8 +27,8 @@ import numpy as np
 #: check point, is not checked there (its swing cannot bring it down to the
 #: floor between two collocation points)
 CHECK_BAND_M = 0.10
-#: check points per span (its start and 3 more): 20 ms apart at the default
-#: knot spacing, against motion.mot's 10 ms frames
+#: check points per span (its start and its middle): 40 ms apart at the
+#: default knot spacing (four a span were no better: docs/scenarios.md)
 PER_SPAN = 2
 
 
@@ -48,6 +48,7 @@ class CheckPoints:
         h = ca.vertcat(*[sk.point_position(poses, c.body, c.location)[1] for c in model.contact_points]) \
             if self.n_feet else ca.SX(0, 1)
         self.height = ca.Function("check_height", [q], [h])
+        self._rows = None
 
     def rows(self, tr) -> np.ndarray:
         """(n_feet × n) where a contact point is checked: in one of its
@@ -57,13 +58,15 @@ class CheckPoints:
         left to its fixed footprints' rows, the 30° slope walk's feet sank
         9.7 mm between them (checked, 1.9 mm; it costs the front kick 4
         iterations of 18)."""
-        names = [c.name for c in tr.model.contact_points]
-        on = np.zeros((self.n_feet, self.n), bool)
-        for ph in tr.problem.contacts:
-            on[names.index(ph.point)] |= (self.s >= ph.start) & (self.s <= ph.end)
-        low = np.asarray(self.height.map(self.n)(self.poses(ca.DM(tr.capture_coefficients)))) \
-            < tr.problem.options.contact.ground_height_m + CHECK_BAND_M
-        return low | on
+        if self._rows is None:
+            names = [c.name for c in tr.model.contact_points]
+            on = np.zeros((self.n_feet, self.n), bool)
+            for ph in tr.problem.contacts:
+                on[names.index(ph.point)] |= (self.s >= ph.start) & (self.s <= ph.end)
+            low = np.asarray(self.height.map(self.n)(self.poses(ca.DM(tr.capture_coefficients)))) \
+                < tr.problem.options.contact.ground_height_m + CHECK_BAND_M
+            self._rows = low | on
+        return self._rows
 
     def poses(self, C) -> ca.MX:
         """(nq × n) the pose at every check point, linear in C."""

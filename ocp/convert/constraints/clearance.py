@@ -69,10 +69,11 @@ BETWEEN_TOLERANCE_M = 0.002
 
 @dataclass(frozen=True)
 class BetweenClearance(GlobalConstraint):
-    """y ≥ ground + clearance for every contact point of the model at the
-    check points between the collocation points (ocp.convert.between) —
-    touching or not: a point in contact is held on the ground by its
-    footprint at the points, and may not sink in between either."""
+    """y ≥ ground + clearance − BETWEEN_TOLERANCE_M at the check points
+    between the collocation points (ocp.convert.between) for each contact
+    point near the floor there (:meth:`CheckPoints.rows`) — touching or
+    not: a point in contact is held on the ground by its footprint at the
+    points, and may not sink in between either."""
     name = "ground_clearance_between"
     meaning = "contact points at or above the ground plane between the collocation points"
     binds_held_motion = False

@@ -11,7 +11,21 @@ from .footprints import Footprints
 
 
 @dataclass(frozen=True)
-class GroundClearance(PointConstraint):
+class _AbovePlane:
+    """The plane a clearance keeps points above: the ground's height and the
+    clearance asked (``contact.ground_height_m``, ``clearance_m``); none
+    without ``contact.ground_clearance``."""
+    ground_height_m: float = 0.0
+    clearance_m: float = 0.0
+
+    @classmethod
+    def from_options(cls, options):
+        c = options.contact
+        return cls(c.ground_height_m, c.clearance_m) if c.ground_clearance else None
+
+
+@dataclass(frozen=True)
+class GroundClearance(_AbovePlane, PointConstraint):
     """y ≥ ground + clearance for every contact point of the model that is
     off the ground, at every collocation point (points in contact are held
     by their footprints instead, unless these are a penalty only).  Without it a weakened kick was measured
@@ -21,13 +35,6 @@ class GroundClearance(PointConstraint):
     name = "ground_clearance"
     meaning = "contact points off the ground at or above the ground plane"
     binds_held_motion = False
-    ground_height_m: float = 0.0
-    clearance_m: float = 0.0
-
-    @classmethod
-    def from_options(cls, options):
-        c = options.contact
-        return cls(c.ground_height_m, c.clearance_m) if c.ground_clearance else None
 
     def size(self, tr) -> int:
         return len(tr.model.contact_points)
@@ -68,7 +75,7 @@ BETWEEN_TOLERANCE_M = 0.002
 
 
 @dataclass(frozen=True)
-class BetweenClearance(GlobalConstraint):
+class BetweenClearance(_AbovePlane, GlobalConstraint):
     """y ≥ ground + clearance − BETWEEN_TOLERANCE_M at the check points
     between the collocation points (ocp.convert.between) for each contact
     point near the floor there (:meth:`CheckPoints.rows`) — touching or
@@ -77,13 +84,6 @@ class BetweenClearance(GlobalConstraint):
     name = "ground_clearance_between"
     meaning = "contact points at or above the ground plane between the collocation points"
     binds_held_motion = False
-    ground_height_m: float = 0.0
-    clearance_m: float = 0.0
-
-    @classmethod
-    def from_options(cls, options):
-        c = options.contact
-        return cls(c.ground_height_m, c.clearance_m) if c.ground_clearance else None
 
     def _selection(self, tr) -> list[int]:
         """Indices into vec(heights) (n_feet × n) of the checked rows."""

@@ -23,7 +23,7 @@ import numpy as np
 
 from ..model.types import Model
 from ..physics.skeleton import Skeleton
-from .task import _positions
+from .task import point_tracks
 
 #: motion.mot's sampling (ocp.study.record.motion_table)
 FRAMES_PER_S = 100
@@ -43,7 +43,7 @@ def frame_feet(model: Model, sol, phases=()) -> dict:
         return out
     t = frame_times(sol)
     q = sol.trajectory().q(t)
-    pos = _positions(Skeleton(model), sol, names, q)         # each (n, 3)
+    pos = point_tracks(Skeleton(model), sol, names, q)         # each (n, 3)
     lowest = min(float(np.min(p[:, 1])) for p in pos)
     out["ground_penetration_frames_max_m"] = max(0.0, float(sol.ground_height) - lowest)
     s = (t - t[0]) / (t[-1] - t[0])

@@ -48,7 +48,7 @@ def default_effector(model: Model, sol, sk: Skeleton | None = None) -> str | Non
     (the kicking toe of a kick); None without contact points."""
     if not sol.foot_points:
         return None
-    pos = _positions(sk or Skeleton(model), sol, list(sol.foot_points), sol.q_capture)
+    pos = point_tracks(sk or Skeleton(model), sol, list(sol.foot_points), sol.q_capture)
     heights = [float(np.max(p[:, 1])) for p in pos]
     return sol.foot_points[int(np.argmax(heights))]
 
@@ -58,7 +58,10 @@ def _q_of_model(model: Model, sol, q: np.ndarray) -> np.ndarray:
     return np.column_stack([q[:, order.index(c)] for c in model.independent_coordinates])
 
 
-def _positions(sk: Skeleton, sol, names, q, qd=None):
+def point_tracks(sk: Skeleton, sol, names, q, qd=None):
+    """The named contact points' or markers' positions at the
+    solution-ordered poses ``q`` — with ``qd`` each followed by its velocity —
+    as a list of (n, 3) arrays."""
     model = sk.model
     qs, qds = sk.q, sk.qd
     poses = sk.body_poses(qs)
@@ -109,7 +112,7 @@ def effector_block(model: Model, sol, effector: str | None, sk: Skeleton | None 
     if name is None or _point(model, name) is None or not len(sol.t):
         out["effector"] = name
         return out
-    pos, vel = _positions(sk, sol, [name], sol.q, sol.qd)
+    pos, vel = point_tracks(sk, sol, [name], sol.q, sol.qd)
     height = pos[:, 1] - sol.ground_height
     out.update(effector=name, effector_peak_height_m=float(np.max(height)),
                effector_peak_speed_m_s=float(np.max(np.linalg.norm(vel, axis=1))))

@@ -265,13 +265,11 @@ def global_jacobian(tr, parts, x) -> ca.MX:
         if pw is None:
             blocks.append(ca.jacobian(c.rows(tr, parts), x))
             continue
-        fn, B, kept = pw
-        Q = ca.mtimes(B, parts["C"]).T                               # (nq × n), linear in x
+        fn, Q, SQ, kept = _pointwise(pw, parts, x)
         q = ca.SX.sym("q", Q.size1())
         jq = ca.Function(f"{fn.name()}_jacobian", [q], [ca.jacobian(fn(q), q)])
         Jq = jq.map(Q.size2())(Q)                                    # (m × nq·n)
-        J = ca.mtimes(ca.diagcat(*ca.horzsplit(Jq, Q.size1())), ca.jacobian(ca.vec(Q), x))
-        blocks.append(J[kept, :])
+        blocks.append(ca.mtimes(ca.diagcat(*ca.horzsplit(Jq, Q.size1())), SQ)[kept, :])
     return ca.vertcat(*blocks) if blocks else ca.MX(0, x.numel())
 
 
@@ -287,17 +285,23 @@ def global_hessian(tr, parts, x, lam) -> ca.MX:
         if pw is None:
             H = H + ca.hessian(ca.dot(mu, c.rows(tr, parts)), x)[0]
             continue
-        fn, B, kept = pw
-        Q = ca.mtimes(B, parts["C"]).T
+        fn, Q, SQ, kept = _pointwise(pw, parts, x)
         nq, m, npts = Q.size1(), fn.size1_out(0), Q.size2()
         q, w = ca.SX.sym("q", nq), ca.SX.sym("w", m)
         hq = ca.Function(f"{fn.name()}_hessian", [q, w], [ca.hessian(ca.dot(w, fn(q)), q)[0]])
         # the kept rows' multipliers back in their places of vec(fn.map(n)(Q))
         place = ca.DM(ca.Sparsity.triplet(m * npts, len(kept), kept, list(range(len(kept)))), 1.0)
         Hq = hq.map(npts)(Q, ca.reshape(ca.mtimes(place, mu), m, npts))   # (nq × nq·n)
-        SQ = ca.jacobian(ca.vec(Q), x)
         H = H + ca.mtimes([SQ.T, ca.diagcat(*ca.horzsplit(Hq, nq)), SQ])
     return H
+
+
+def _pointwise(pw, parts, x):
+    """(fn, the poses Q = (B C)ᵀ, their constant Jacobian ∂vec(Q)/∂x, the
+    rows kept) of a pointwise constraint's (fn, B, kept)."""
+    fn, B, kept = pw
+    Q = ca.mtimes(B, parts["C"]).T                                   # (nq × n), linear in x
+    return fn, Q, ca.jacobian(ca.vec(Q), x), kept
 
 
 def report_function(tr, x, p, Y, PP, parts) -> ca.Function:

@@ -402,9 +402,9 @@ class BSplineCollocation:
         for k, act in enumerate(self.model.actuators):
             lo["u"][k, :], hi["u"][k, :] = act.min_control, act.max_control
         if self.free_footprints:
-            # a footprint's height is the ground's, not a variable: unbounded
-            # and in no expression, it left IPOPT's KKT matrix singular
-            # (a free-footprint walk ended with Invalid_Number_Detected)
+            # a footprint's height is its own (the ground's), not a variable:
+            # unbounded and in no expression, it left IPOPT's KKT matrix
+            # singular (a free-footprint walk ended with Invalid_Number_Detected)
             lo["fp"][1] = hi["fp"][1] = self.captured_footprints[1]
         for c in self.constraints:
             c.variable_bounds(self, lo, hi)

@@ -135,7 +135,9 @@ def end_values(tr, parts) -> End:
     fin = {s.name: q.final(parts[s.name], parts[f"{s.name}_start"]) for s in tr.states if s.name in parts}
     C = parts.get("C")
     poses = None if C is None else (C[0, :].T, C[-1, :].T)      # clamped: the ends are the end coefficients
-    return End(parts["T"], ini, fin, poses, tr.capture_end_poses, tr.q_scale)
+    feet = None if C is None else tuple(tr.end_footprint_drift(pose, s, parts.get("fp"))
+                                        for pose, s in zip(poses, (0.0, 1.0)))
+    return End(parts["T"], ini, fin, poses, tr.capture_end_poses, tr.q_scale, feet, 1.0 / tr.N)
 
 
 def terminal_expr(tr, parts, goals=None):

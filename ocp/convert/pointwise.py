@@ -133,5 +133,13 @@ class PointPhysics:
                            ["residual", "f", "contact", "points"])
 
     @cached_property
+    def contact(self) -> ca.Function:
+        """The contact points' ground positions (3·nc) at a pose alone."""
+        sk, by_name = self.skeleton, {c.name: c for c in self.model.contact_points}
+        poses = sk.body_poses(sk.q)
+        return ca.Function("contact_positions", [sk.q], [ca.vertcat(*[
+            sk.point_position(poses, by_name[n].body, by_name[n].location) for n in self.contact_points])])
+
+    @cached_property
     def lengths(self) -> ca.Function:
         return ca.Function("lmt", [self.skeleton.q], [muscle_length_expr(self.model, self.skeleton)])

@@ -51,6 +51,7 @@ def build_solution(tr, x: np.ndarray, p: np.ndarray, **meta) -> Solution:
         forces=v["f"].T, controls=parts["u"].T, tau_ext=tau_ext, contact_forces=lam,
         contact_positions=cpos, contact_active=tr.active.copy(), foot_points=feet,
         foot_point_positions=fpos, ground_height=tr.problem.options.contact.ground_height_m,
+        footprints=tuple(tuple(float(v) for v in f) for f in np.asarray(parts["fp"]).T) if tr.free_footprints else (),
         zmp=zmp, cop=cop, ground_force=gF,
         ground_moment=gM, states=states, state_columns=state_columns, objective=objective, **meta)
 

@@ -69,6 +69,10 @@ class Solution:
     ground_moment: np.ndarray     # (N, 3) about the ground origin
     foot_points: tuple[str, ...] = ()   # the model's contact points, touching or not
     ground_height: float = 0.0
+    # Each contact phase's footprint (x, y, z) as solved, in the problem's
+    # order, when the conversion placed them (footprints: free); () when
+    # they were given.
+    footprints: tuple = ()
     states: dict = field(default_factory=dict)   # name -> (N, size): states carried along the motion
     state_columns: dict = field(default_factory=dict)   # table name -> column labels (State.tables)
     solver: str = "ipopt"
@@ -172,6 +176,7 @@ class Solution:
         for k in ("coordinates", "rotational", "root", "muscles", "actuators", "contact_points", "foot_points"):
             meta.setdefault(k, ())
             meta[k] = tuple(meta[k])
+        meta["footprints"] = tuple(tuple(float(v) for v in f) for f in meta.get("footprints", ()))
         states = {k: arrays[f"state_{k}"] for k in meta.pop("state_names", [])}
         meta["state_columns"] = {k: tuple(v) for k, v in meta.get("state_columns", {}).items()}
         data = {k: arrays[k] for k in ARRAYS if k in arrays.files}

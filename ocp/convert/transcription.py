@@ -154,6 +154,34 @@ class BSplineCollocation:
             self.phase_of[on, k] = p
             self.sliding[on, k] = problem.options.contact.slides(ph)
 
+    def end_footprint_drift(self, pose, s: float, fp=None):
+        """At the motion's end ``s`` (0 or 1), ``pose`` its pose there: the
+        held coordinates of each contact point in a phase at that end less
+        its footprint (``fp`` the free footprints, when they are variables)
+        — x, y, z, or y alone of a sliding phase; None where no phase holds
+        that end.  Not with ``footprints: penalty``: there the footprints are
+        estimates (a capture's, each point's mid-phase position) held by a
+        deliberately weak penalty, and the ends keep the capture's own poses
+        (the ends goal); fixed and free footprints are consistent, and the
+        ends are held to them as the rows hold the points."""
+        if self.problem.options.contact.footprints == "penalty":
+            return None
+        rows = []
+        position = None
+        for p, ph in enumerate(self.problem.contacts):
+            if not ph.start <= s <= ph.end:
+                continue
+            if position is None:
+                position = self.physics.contact(pose)
+            k = self.contact_points.index(ph.point)
+            slides = self.problem.options.contact.slides(ph)
+            for ax in range(3):
+                if slides and ax != 1:
+                    continue
+                target = fp[ax, p] if fp is not None and self.free_footprints and ax != 1 else ph.footprint[ax]
+                rows.append(position[3 * k + ax] - target)
+        return ca.vertcat(*rows) if rows else None
+
     def _refit_capture(self) -> np.ndarray:
         cap = self.problem.capture
         s_fine = np.linspace(0.0, 1.0, max(200, 8 * self.basis.n_spans))

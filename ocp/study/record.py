@@ -31,6 +31,7 @@ from ..convert.solution import Solution
 from ..io import atomic_write_text
 from ..io.run_folder import RunFolder
 from ..model.native import dumps_model
+from ..motion.contacts import ContactPhase
 from ..motion.sto import write_sto
 from ..motion.tables.coordinates import CoordinateTable
 from .opensim_files import write_opensim_files
@@ -74,14 +75,32 @@ def motion_table(sol: Solution, n: int | None = None) -> CoordinateTable:
                            name=f"ocp {sol.mode}")
 
 
-def problem_info(problem: ConversionProblem, extra: dict | None = None) -> dict:
+def solved_phases(problem: ConversionProblem, sol: Solution) -> list[ContactPhase]:
+    """The problem's contact phases as solved: whether each slides, and its
+    footprint where the conversion placed it (``footprints: free``)."""
+    placed = sol.footprints if len(sol.footprints) == len(problem.contacts) else [None] * len(problem.contacts)
+    return [replace(ph, slides=problem.options.contact.slides(ph),
+                    footprint=tuple(fp) if fp is not None else ph.footprint)
+            for ph, fp in zip(problem.contacts, placed)]
+
+
+def problem_info(problem: ConversionProblem, extra: dict | None = None, phases=None) -> dict:
+    """``phases``: the contact phases as solved (:func:`solved_phases`;
+    default the problem's own); a footprint the conversion moved keeps the
+    captured one beside it."""
+    phases = phases if phases is not None else problem.contacts
+    contacts = []
+    for given, c in zip(problem.contacts, phases):
+        entry = {"point": c.point, "start": c.start, "end": c.end, "footprint": list(c.footprint),
+                 "slides": problem.options.contact.slides(c)}
+        if tuple(c.footprint) != tuple(given.footprint):
+            entry["footprint_captured"] = list(given.footprint)
+        contacts.append(entry)
     info = {
         "model": problem.model.name,
         "name": problem.name,
         "coordinates": list(problem.model.independent_coordinates),
-        "contacts": [{"point": c.point, "start": c.start, "end": c.end, "footprint": list(c.footprint),
-                      "slides": problem.options.contact.slides(c)}
-                     for c in problem.contacts],
+        "contacts": contacts,
         "springs": [s.__dict__ for s in problem.springs],
         "gravity": list(problem.gravity_vector),
         "muscle_force_scale": {m.name: m.max_force_scale for m in problem.model.muscles
@@ -147,9 +166,9 @@ def write_record(out: Path, sol: Solution, problem: ConversionProblem, extra: di
              atomic_write_text(out / "model.json", dumps_model(problem.model)),
              atomic_write_text(out / "options.yaml", options_text(problem.options, sol.solver, sol.mode))]
     files += write_opensim_files(out, sol, problem.model)
-    info = problem_info(problem, dict(extra or {}, notes=list(notes)))
+    solved = solved_phases(problem, sol)
+    info = problem_info(problem, dict(extra or {}, notes=list(notes)), solved)
     files.append(atomic_write_text(out / "problem.json", json.dumps(info, indent=1, default=list)))
-    solved = [replace(ph, slides=problem.options.contact.slides(ph)) for ph in problem.contacts]
     metrics = run_metrics(sol, problem.model, effector=effector, phases=solved)
     metrics.update({k: v for k, v in (extra or {}).items() if k.startswith("wall_")})
     files.append(atomic_write_text(out / MARKER, json.dumps(metrics, indent=1)))

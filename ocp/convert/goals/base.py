@@ -33,6 +33,12 @@ class End:
     #: the capture's pose at s = 0 and s = 1, and each coordinate's tracking unit
     capture_poses: tuple | None = None
     q_scale: np.ndarray | None = None
+    #: the footprint drift (held coordinates of the contact points in a
+    #: phase at that end, less their footprints) at s = 0 and at s = 1,
+    #: each None where no phase holds that end; and one collocation point's
+    #: share of the integral (1 / N), which weighs each end like a point
+    feet: tuple | None = None
+    point_weight: float = 0.0
 
 
 @dataclass(frozen=True)

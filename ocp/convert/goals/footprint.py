@@ -34,5 +34,17 @@ class Footprint(Goal):
         drift = ca.sumsqr(pt.footprint_held * (pt.contact_positions - pt.footprint_target))
         return drift, FOOTPRINT_UNIT_M ** 2
 
+    def terminal(self, end):
+        """The clip's first and last frames, each weighed like a collocation
+        point, where the footprints are fixed or free
+        (:meth:`.transcription.BSplineCollocation.end_footprint_drift`): the
+        points lie inside the spans, and with nothing at the ends the limp's
+        first frame had a foot 45 mm off its footprint (docs/scenarios.md,
+        "The feet in the written frames")."""
+        drifts = [d for d in (end.feet or ()) if d is not None]
+        if not drifts:
+            return None
+        return end.point_weight * sum(ca.sumsqr(d) for d in drifts) / FOOTPRINT_UNIT_M ** 2
+
     def rows_parts(self, pt):
         return pt.footprint_held * (pt.contact_positions - pt.footprint_target), FOOTPRINT_UNIT_M ** 2

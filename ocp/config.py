@@ -202,7 +202,8 @@ def _convert(value, tp, path: str, lines: Mapping, source):
         return value
     if dataclasses.is_dataclass(tp):
         if not isinstance(value, Mapping):
-            fail(f"expected a mapping of {tp.__name__} settings, got {type(value).__name__}")
+            keys = [f.name.rstrip("_") for f in dataclasses.fields(tp) if f.init]
+            fail(f"expected a mapping with the keys {', '.join(keys)}, got {shown(value)}")
         return from_dict(tp, value, source=source, prefix=path, lines=lines)
     if origin is tuple:
         args = get_args(tp)

@@ -120,6 +120,22 @@ def butterworth3_forward_backward(x: np.ndarray, dt: float, cutoff_hz: float) ->
     return one_pass(one_pass(np.asarray(x, float))[::-1])[::-1]
 
 
+def _filtered(times: np.ndarray, q, cutoff_hz: float):
+    """(dt, the uniform grid, the padding n, the padded grid, the filtered
+    padded values) of OpenSim's low-pass of the coordinates."""
+    dt, grid, values = _uniform(times, np.asarray(q, float))
+    n = len(grid) // 2
+    return dt, grid, n, _odd_pad(grid, n), butterworth3_forward_backward(_odd_pad(values, n), dt, cutoff_hz)
+
+
+def lowpass(times, q, cutoff_hz: float) -> tuple[np.ndarray, np.ndarray]:
+    """(times, q) low-pass filtered as OpenSim's tools filter coordinates
+    (:func:`lowpass_derivatives`): on the uniform grid it returns, padded by
+    half its length each side and filtered forward and backward."""
+    dt, grid, n, _, filtered = _filtered(np.asarray(times, float), q, cutoff_hz)
+    return grid, filtered[n:n + len(grid)]
+
+
 def lowpass_derivatives(model: Model, times, q, at, cutoff_hz: float) -> Derivatives:
     """q, q̇ and q̈ as OpenSim's InverseDynamicsTool makes them with a
     low-pass cut-off: the whole motion on a uniform grid, padded by half its
@@ -128,10 +144,7 @@ def lowpass_derivatives(model: Model, times, q, at, cutoff_hz: float) -> Derivat
     evaluated at ``at``.  ``q`` is returned too: the dynamics use the
     filtered coordinates."""
     times = np.asarray(times, float)
-    dt, grid, values = _uniform(times, np.asarray(q, float))
-    n = len(grid) // 2
-    padded_t = _odd_pad(grid, n)
-    filtered = butterworth3_forward_backward(_odd_pad(values, n), dt, cutoff_hz)
+    dt, grid, n, padded_t, filtered = _filtered(times, q, cutoff_hz)
     zero = np.zeros(filtered.shape[1:])
     natural = ([(3, zero), (4, zero)], [(3, zero), (4, zero)])
     spline = make_interp_spline(padded_t, filtered, k=5, bc_type=natural, axis=0)

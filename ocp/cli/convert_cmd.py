@@ -43,7 +43,8 @@ def _convert(args) -> int:
     if args.airborne:
         options = replace(options, contact=replace(options.contact, airborne=True))
     source = _model_source(args)
-    job = ConvertJob(load_model(source), MotionSpec(args.motion, args.t0, args.t1, args.contacts),
+    job = ConvertJob(load_model(source), MotionSpec(args.motion, args.t0, args.t1, args.contacts,
+                                                    fill_missing=args.fill_missing),
                      options=options, model_source=source)
     _report(args.out, run(job, args.out, overwrite=args.overwrite).metrics)
     return 0
@@ -54,8 +55,15 @@ def _inverse(args) -> int:
                      MotionSpec(args.motion, args.t0, args.t1, args.contacts, fill_missing=args.fill_missing),
                      # Settings an options file leaves out keep ocp inverse's own defaults.
                      options=_options(args.options, defaults=INVERSE_OPTIONS),
-                     external_loads=args.external_loads, points=args.points, model_source=args.model)
-    _report(args.out, run(job, args.out, overwrite=args.overwrite).metrics)
+                     external_loads=args.external_loads, points=args.points, model_source=args.model,
+                     lowpass_hz=args.lowpass)
+    record = run(job, args.out, overwrite=args.overwrite)
+    # Said where it is read: a motion checked without any ground (no loads,
+    # no phases) has the root carry the body's weight, and "converged" alone
+    # would read as a clean check.
+    for note in record.notes:
+        print(f"ocp: note: {note}", file=sys.stderr)
+    _report(args.out, record.metrics)
     return 0
 
 
@@ -79,6 +87,8 @@ def register(sub) -> None:
     p.add_argument("--as-given", action="store_true",
                    help="use MODEL as it is, not the body the motion's import fitted (recorded in "
                         "its header)")
+    p.add_argument("--fill-missing", action="store_true",
+                   help="hold coordinates the motion lacks at their default values")
     p.add_argument("--airborne", action="store_true",
                    help="the motion has no ground contact (contact.airborne: true): convert it "
                         "without a ground instead of refusing a body that never touches it")
@@ -100,6 +110,9 @@ def register(sub) -> None:
                                      "settings (no passive fibre force, active curve 1.5× wider)")
     q.add_argument("--fill-missing", action="store_true",
                    help="hold coordinates the motion lacks at their default values")
+    q.add_argument("--lowpass", type=numbers.cutoff_hz, metavar="HZ",
+                   help="low-pass the coordinates first, as OpenSim's InverseDynamicsTool and "
+                        "Static Optimization do with a cut-off (default: as captured)")
     q.add_argument("--contacts", help="contact phases (YAML/JSON, times in s; see 'ocp convert "
                                       "--contacts'): the ground acts at their points")
     q.add_argument("-o", "--out", required=True, help="result folder")

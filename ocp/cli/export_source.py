@@ -90,7 +90,9 @@ def _window(args, table, record, source: SkeletonMotion, src: Path) -> tuple[flo
 
 
 def _check_clip(record, source: SkeletonMotion, src: Path, motion_path: Path) -> None:
-    """--whole-clip: the source must be the clip the record was cut from."""
+    """The source must be the clip the record was cut from: on another clip
+    the joints the conversion does not drive (arms, head) would come from
+    it, and --whole-clip would splice into it."""
     if record is None or record.frames is None:
         return
     same_rate = math.isclose(record.frame_time, source.frame_time, rel_tol=1e-6)
@@ -143,7 +145,8 @@ def write_back(args, table, model, motion_path: Path, src: Path, fmt: str) -> tu
     if not isinstance(source, SkeletonMotion):
         raise OcpError("is not a skeleton motion", source=src)
     t0, t1 = _window(args, table, record, source, src)
-    if args.whole_clip:
+    if args.whole_clip or (args.t0 is None and args.t1 is None):
+        # --t0/--t1 choose the source's window themselves: any clip then
         _check_clip(record, source, src, motion_path)
     result = retarget(source, model, mapping=args.mapping, t0=t0, t1=t1, scale=not args.no_scale)
     back = apply_to_source(source, _on_capture(table, model, record), result)

@@ -56,3 +56,11 @@ def mass_kg(text: str) -> float:
     if not 0 < value <= MAX_MASS_KG:
         raise argparse.ArgumentTypeError(f"{text} kg is outside 0 < mass ≤ {MAX_MASS_KG:g} kg")
     return value
+
+
+def cutoff_hz(text: str) -> float:
+    """A low-pass cut-off frequency."""
+    value = _float(text)
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"{text} Hz is not a cut-off frequency (> 0 Hz)")
+    return value

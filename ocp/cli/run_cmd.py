@@ -53,6 +53,14 @@ def _validate(args) -> int:
     return 0
 
 
+def _from_here(path: Path) -> str:
+    path = path.resolve()
+    try:
+        return str(path.relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(path)
+
+
 def _list(args) -> int:
     from ..body.presets import PRESETS  # start-up
     from ..model.store import PROJECT_ROOT  # start-up
@@ -61,9 +69,11 @@ def _list(args) -> int:
                                            if p.stem != "default"),
             "motions": list(NAMES),
             "bodies": list(PRESETS),
-            "scenarios": sorted(str(p.relative_to(PROJECT_ROOT))
-                                for folder in ("paper", "real")
-                                for p in (PROJECT_ROOT / "scenarios" / folder).glob("*.yaml"))}
+            # runnable from here: relative to the current folder when inside it,
+            # else absolute; the bases (a leading '_') are extended, not run
+            "scenarios": sorted(_from_here(p) for folder in ("paper", "real")
+                                for p in (PROJECT_ROOT / "scenarios" / folder).glob("*.yaml")
+                                if not p.name.startswith("_"))}
     if args.json:
         print(json.dumps(rows))
         return 0

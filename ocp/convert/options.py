@@ -67,8 +67,9 @@ class Weights:
         capture's sampled frames there; units as tracking) — a window
         spliced back into its clip meets it at its seams.  None (the
         default): WINDOW_ENDS for a motion cut from a longer clip (its
-        import recorded the window), 0 otherwise; a whole motion keeps its
-        ends free, as the paper's fatigued kick ends lower.
+        import recorded the window, or --t0/--t1 cut it from its file),
+        0 otherwise; a whole motion keeps its ends free, as the paper's
+        fatigued kick ends lower.
 
     Every weight is in 0 … 1e12.
     """

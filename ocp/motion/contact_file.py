@@ -2,7 +2,7 @@
 
 The format is the ``contact_phases`` list that ``ocp motion info FILE
 --model MODEL --json`` prints, so detected phases can be saved, edited and
-given back::
+given back — that whole record, the list under its key, or the list alone::
 
     contact_phases:
       - {point: heel_medial_r, t_start: 0.00, t_end: 0.42}
@@ -57,8 +57,12 @@ MOTION_INFO_KEYS = frozenset({
 
 def read_contact_file(path: str | Path) -> ContactFile:
     data = load_yaml(path)
+    if isinstance(data, list):
+        # the contact_phases list alone, as saved from that record
+        data = {"contact_phases": data}
     if not isinstance(data, dict):
-        raise ScenarioError("expected a mapping with the key 'contact_phases'", source=path)
+        raise ScenarioError("expected the contact_phases list, or a mapping with the key "
+                            "'contact_phases'", source=path)
     if "contact_phases" in data and "format" in data:
         # the output of `ocp motion info FILE --model MODEL --json`, as it is
         for key in MOTION_INFO_KEYS:

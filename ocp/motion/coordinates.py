@@ -38,7 +38,8 @@ def model_coordinates(table: CoordinateTable, model: Model, *, t0: float | None 
         parts = []
         if missing:
             parts.append(f"missing columns for model coordinates: {', '.join(missing)} ("
-                         "'ocp inverse --fill-missing' holds them at their default values)")
+                         "'ocp convert' and 'ocp inverse' --fill-missing, or motion.fill_missing in a "
+                         "scenario, hold them at their default values)")
         if extra and not allow_extra:
             parts.append(f"columns the model '{model.name}' lacks: {', '.join(extra)}")
         raise MotionError("; ".join(parts), source=src)
@@ -56,8 +57,10 @@ def model_coordinates(table: CoordinateTable, model: Model, *, t0: float | None 
             raise MotionError(f"time window {lo:g}–{hi:g} s is reversed or empty: --t0 must be "
                               "before --t1", source=src)
         if lo < table.time[0] - 1e-9 or hi > table.time[-1] + 1e-9:
-            raise MotionError(f"time window {lo:g}–{hi:g} s is outside the motion "
-                              f"({table.time[0]:g}–{table.time[-1]:g} s)", source=src)
+            inside = hi > table.time[0] and lo < table.time[-1]
+            raise MotionError(f"time window {lo:g}–{hi:g} s {'reaches past' if inside else 'is outside'} "
+                              f"the motion ({table.time[0]:g}–{table.time[-1]:g} s); give --t0/--t1 "
+                              "within it", source=src)
         table = table.window(lo, hi)
     rotational = [c for c in indep if model.coordinate(c).motion_type == "rotational"]
     if not table.in_degrees:

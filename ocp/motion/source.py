@@ -62,6 +62,10 @@ class Capture:
     # (held by contact.detected_footprints), not a built-in motion's own.
     captured_phases: bool = False
     window: CaptureWindow | None = None           # the part of the capture it is (capture_window)
+    # A window (--t0/--t1) shorter than the file it was read from, by more
+    # than half a frame at either end: a file without an import's record is
+    # its own clip, and a part of it is cut from it too.
+    cut_from_file: bool = False
 
     @property
     def duration(self) -> float:
@@ -172,4 +176,9 @@ def load_capture(model: Model, spec: MotionSpec, *, detect: bool = True,
                                 belt=ground.belt if ground is not None else None,
                                 floor_profile=ground.profile if ground is not None else None)
     captured_phases = detected or (spec.contacts is not None and bool(phases))
-    return Capture(times, q, phases, tuple(notes), label, builtin, files, ground, captured_phases, window)
+    cut = False
+    if not builtin and len(table.time) > 1:
+        half = 0.5 * float(np.median(np.diff(table.time)))
+        cut = bool(times[0] > table.time[0] + half or times[-1] < table.time[-1] - half)
+    return Capture(times, q, phases, tuple(notes), label, builtin, files, ground, captured_phases, window,
+                   cut)

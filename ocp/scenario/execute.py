@@ -113,7 +113,7 @@ def _plan(loaded: Loaded, point: Point, target: Path, hashes: dict, *, resume: b
     if _finished(target):
         man = read_manifest(target) or {}
         if resume:
-            changed = _changed(man, hashes)
+            changed = _changed(man, hashes, _settings(loaded))
             if changed:
                 raise ScenarioError(f"--resume refused: {changed} changed since the run in {target} "
                                     "(its SHA-256 differs from manifest.json); use --force to run "
@@ -153,7 +153,7 @@ def _check_interrupted(loaded: Loaded, target: Path, hashes: dict, *, resume: bo
     if not resume:
         raise OcpError(f"holds {held} in {staging.name}; pass --resume to continue it, --force to "
                        "start again, or choose another --out", source=target)
-    changed = _changed(read_manifest(staging) or {}, hashes)
+    changed = _changed(read_manifest(staging) or {}, hashes, _settings(loaded))
     if changed:
         raise ScenarioError(f"--resume refused: {changed} changed since {held} in {staging} began "
                             "(its SHA-256 differs from manifest.json); use --force to start again or "
@@ -178,15 +178,19 @@ def scenario_digests(point: Point, inputs: dict) -> dict:
     return {SCENARIO_KEY: sha256_text(portable), AS_WRITTEN_KEY: sha256_text(text)}
 
 
-def _changed(manifest: dict, hashes: dict) -> str | None:
+def _changed(manifest: dict, hashes: dict, settings: frozenset = frozenset()) -> str | None:
     """The first input whose content differs from the run's record, or None.
     A file found under another path with the same SHA-256 (the project
-    moved or cloned elsewhere) is the same input."""
+    moved or cloned elsewhere) is the same input.  ``settings``: the
+    scenario's own files (itself, what it extends, its options files),
+    which the resolved scenario's digest covers setting by setting — a
+    comment, a reordering or a value added to a sweep changes no finished
+    run (manifest.json still records their SHA-256)."""
     old = dict(manifest.get("inputs") or {})
     old[SCENARIO_KEY] = manifest.get("scenario_sha256")
     digests = set(old.values())
     for name, digest in hashes.items():
-        if name == AS_WRITTEN_KEY:
+        if name == AS_WRITTEN_KEY or name in settings:
             continue
         if old.get(name) == digest or (name not in old and digest in digests):
             continue
@@ -195,6 +199,11 @@ def _changed(manifest: dict, hashes: dict) -> str | None:
         return "the resolved scenario (its settings, or the paths its files resolve to)" \
             if name.startswith("(") else name
     return None
+
+
+def _settings(loaded: Loaded) -> frozenset:
+    """The keys of the scenario's own files among the input hashes."""
+    return frozenset(str(f) for f in loaded.files)
 
 
 def _clear(folder: Path) -> None:
@@ -221,7 +230,7 @@ def _one(loaded: Loaded, point: Point, model, target: Path, hashes: dict, progre
     staging = _staging(target)
     # A series interrupted with the same inputs continues from its checkpoint.
     man = read_manifest(staging) if s.series and resume else None
-    resume_series = man is not None and not _changed(man, hashes)
+    resume_series = man is not None and not _changed(man, hashes, _settings(loaded))
     if not resume_series:
         _clear(staging)
     staging.mkdir(parents=True, exist_ok=True)

@@ -95,6 +95,9 @@ def check(loaded: Loaded, point: Point) -> Model:
     if m.import_ is not None:
         for key in ("source", "skeleton", "static"):
             _need_file(loaded, f"motion.import.{key}", getattr(m.import_, key))
+        if Path(m.import_.source).suffix.lower() == ".amc" and m.import_.skeleton is None:
+            raise _at(loaded, "motion.import", "an .amc source needs its skeleton: add "
+                                               "'skeleton: FILE.asf'")
         return model
     key = "motion.builtin" if m.builtin else "motion.file"
     if m.file is not None and not Path(m.file).is_file():

@@ -40,6 +40,7 @@ class InverseJob:
     external_loads: ExternalLoads | str | None = None      # loads, or an ExternalLoads .xml
     points: int | None = None
     body: BodyChanges = field(default_factory=BodyChanges)
+    lowpass_hz: float | None = None   # the coordinates low-pass filtered first (OpenSim's ID filter)
     name: str | None = None
     model_source: str = ""
 

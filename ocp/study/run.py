@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..analysis.derivatives import lowpass
 from ..body.apply import ChangedBody
 from ..body.apply import apply as apply_changes
 from ..convert.ipopt import IpoptSolver
@@ -92,7 +93,8 @@ def convert_problem(job: ConvertJob) -> tuple[ChangedBody, Capture, ConversionPr
         footprint = CAPTURE_FOOTPRINT if cap.captured_phases else MOTION_FOOTPRINT
         options = replace(options, weights=replace(options.weights, footprint=footprint))
     if options.weights.ends is None:
-        ends = WINDOW_ENDS if cap.window is not None and cap.window.cut_from_clip() else 0.0
+        cut = cap.cut_from_file or (cap.window is not None and cap.window.cut_from_clip())
+        ends = WINDOW_ENDS if cut else 0.0
         options = replace(options, weights=replace(options.weights, ends=ends))
     spline = capture_from_samples(changed.model, cap.times, cap.q, transcription=options.transcription)
     problem = ConversionProblem(changed.model, spline, contacts=cap.phases, springs=changed.springs,
@@ -153,7 +155,12 @@ def _inverse(job: InverseJob, out: Path, events: SolverEvents) -> RunRecord:
     changed, cap = changed_capture(job, detect=False)
     model = changed.model
     notes = list(cap.notes)
-    spline, opts = held_capture(model, cap.times, cap.q, job.options)
+    times, q = cap.times, cap.q
+    if job.lowpass_hz is not None:
+        times, q = lowpass(times, q, job.lowpass_hz)
+        notes.append(f"coordinates low-pass filtered at {job.lowpass_hz:g} Hz (third-order Butterworth, "
+                     "forward and backward, padded each side: OpenSim's filter)")
+    spline, opts = held_capture(model, times, q, job.options)
     problem = ConversionProblem(model, spline, contacts=cap.phases, springs=changed.springs,
                                 gravity=changed.gravity, loads=changed.forces, options=opts,
                                 name=job.name or str(job.motion.source)).checked()

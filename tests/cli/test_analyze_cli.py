@@ -90,7 +90,8 @@ def test_missing_and_extra_columns_are_named(tmp_path, capsys, arm26):
     rc, stdout, err = _run(capsys, arm26, motion, "--out", out)
     assert rc == 2 and len(err) == 1 and stdout == ""
     assert err[0] == (f"ocp: error: {motion}: missing columns for model coordinates: r_elbow_flex "
-                      "('ocp inverse --fill-missing' holds them at their default values); "
+                      "('ocp convert' and 'ocp inverse' --fill-missing, or motion.fill_missing in a "
+                      "scenario, hold them at their default values); "
                       "columns the model 'arm26' lacks: wrist_dev")
     assert not out.exists()
 

@@ -247,6 +247,7 @@ def test_inverse_with_contact_phases_from_a_file(walk_file, tmp_path, capsys):
     out2 = tmp_path / "without"
     rc, _, stderr = _run(capsys, "inverse", "default", path, "--points", 40, "--out", out2)
     assert rc == 0, stderr
+    assert "ocp: note: no ground contact given (--external-loads or --contacts)" in stderr
     assert json.loads((out2 / "metrics.json").read_text())["reserve_rms"]["pelvis_ty"] > 0.5 * weight
 
 

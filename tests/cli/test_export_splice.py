@@ -257,6 +257,9 @@ def test_bad_input_is_one_line(bandai_run, cmu_import, tmp_path, capsys):
     line = _one_line(capsys, base + ["--source", walk, "--whole-clip", "-o", out_bvh], out_bvh)
     assert line == (f"ocp: error: {walk}: has 195 frames at 30 Hz, but motion.mot was cut from a "
                     "clip of 358 frames at 30 Hz; give the source it was imported from")
+    # the same without --whole-clip: the window's undriven joints would come from the walk
+    line = _one_line(capsys, base + ["--source", walk, "-o", out_bvh], out_bvh)
+    assert line.startswith(f"ocp: error: {walk}: has 195 frames at 30 Hz, but motion.mot was cut from")
     # an .amc without its skeleton
     line = _one_line(capsys, ["motion", "export", c / "k.mot", "--model", "default",
                               "--source", amc, "-o", out_amc], out_amc)

@@ -196,3 +196,22 @@ def test_existing_output_refused_without_overwrite(tmp_path, capsys):
     assert rc == 0 and err == []
     assert np.allclose(_read_csv(out)[1][:, 1:], values)
     assert math.isclose(_read_csv(out)[1][-1, 0], 0.4)
+
+
+def test_overwrite_never_replaces_an_input(tmp_path, capsys):
+    """--overwrite replaces an earlier export; an output that is the motion
+    or the --source it exports from is refused and the file kept (a new
+    user's capture became a 60-frame window)."""
+    mot, _, _ = _synthetic(tmp_path)
+    before = mot.read_bytes()
+    rc, lines, err = _run(capsys, ["motion", "export", str(mot), "--model", "default",
+                                   "-o", str(mot), "--overwrite"])
+    assert rc == 2 and lines == []
+    assert err == [f"ocp: error: {mot}: is the motion it exports from; give another output file "
+                   "(--overwrite never replaces an input)"]
+    src = tmp_path / "capture.bvh"
+    src.write_text("HIERARCHY\n")
+    rc, _, err = _run(capsys, ["motion", "export", str(mot), "--model", "default", "--source", str(src),
+                               "-o", str(tmp_path / "." / "capture.bvh"), "--overwrite"])
+    assert rc == 2 and len(err) == 1 and "is the --source it exports from" in err[0]
+    assert mot.read_bytes() == before and src.read_text() == "HIERARCHY\n"

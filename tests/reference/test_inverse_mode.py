@@ -56,3 +56,29 @@ def test_gait2392_subject01_walking(tmp_path):
                              "--t0", 0.5, "--t1", 2.5])
     ref = shared_file("reference", "gait2392_walk", "id_with_external_loads.sto")
     check(metrics, opensim_root_rms(ref, 0.5, 2.5))
+
+
+def test_lowpass_gives_opensims_own_root_residuals(tmp_path):
+    """gait10dof18musc's subject01 walk with its ground reactions: with
+    --lowpass 6 (the cut-off of OpenSim's own ID run) the root's residuals,
+    which no muscle spans, are OpenSim's inverse dynamics time series
+    (subject01_walk_ID.sto) within a tenth of their RMS, point for point.
+    Unfiltered they are three times larger in x (a new user's finding), as
+    differentiating the raw coordinates makes them."""
+    d = shared_file("data", "opensim-models")
+    args = [d / "models" / "gait10dof18musc_subject01.osim", d / "gait10dof18musc_walk" / "subject01_walk_IK.mot",
+            "--external-loads", d / "gait10dof18musc_walk" / "subject01_walk_grf.xml"]
+    reference = read_sto(d / "gait10dof18musc_walk" / "subject01_walk_ID.sto")
+    rms = {}
+    for lowpass in (None, 6):
+        out = tmp_path / f"inv{lowpass}"
+        extra = [] if lowpass is None else ["--lowpass", lowpass]
+        assert main(["inverse", *map(str, args + extra), "--out", str(out)]) == 0
+        ours = read_sto(out / "balance.sto")
+        for c in ("pelvis_tx_force", "pelvis_ty_force", "pelvis_tilt_moment"):
+            ref = np.interp(ours.time, reference.time, reference.column(c))
+            diff = float(np.sqrt(np.mean((ours.column(c) - ref) ** 2)))
+            rms[lowpass, c] = diff / float(np.sqrt(np.mean(ref ** 2)))
+    for c in ("pelvis_tx_force", "pelvis_ty_force", "pelvis_tilt_moment"):
+        assert rms[6, c] < 0.1, (c, rms[6, c])
+        assert rms[None, c] > 3 * rms[6, c], (c, rms[None, c], rms[6, c])

@@ -49,6 +49,8 @@ CASES = [
      ["changes.muscles[0].select (line 4)", "wing_r"]),
     ("no-such-body", "motion: walk\nchanges:\n  masses:\n    - {body: tail, mass: 2}\n",
      ["changes.masses[0].body (line 4)", "no body 'tail'"]),
+    ("gravity-as-a-list", "motion: walk\nchanges:\n  gravity: [0, 9.81, 0]\n",
+     ["changes.gravity (line 3)", "expected a mapping with the keys magnitude, slope_deg, vector, got [0, 9.81, 0]"]),
     ("bad-preset", "motion: walk\nchanges: {preset: macko}\n",
      ["changes.preset (line 2)", "did you mean 'macho'"]),
     ("no-motion", "model: default\n", ["missing required key(s): motion"]),
@@ -93,6 +95,20 @@ def test_bad_scenarios_are_one_line_exit_2_and_write_nothing(tmp_path, capsys, c
     for name in names:
         assert name in stderr, (name, stderr)
     assert not out.exists()
+
+
+@pytest.mark.parametrize("command", ["run", "validate"])
+def test_an_amc_import_without_its_skeleton(tmp_path, capsys, command):
+    """Refused by validate as by run, at the scenario's key (not a CLI flag)."""
+    (tmp_path / "k.amc").write_text(":FULLY-SPECIFIED\n:DEGREES\n1\nroot 0 0 0 0 0 0\n")
+    path = tmp_path / "s.yaml"
+    path.write_text("model: default\nmotion:\n  import:\n    source: k.amc\n")
+    argv = [command, path] + (["--out", tmp_path / "out"] if command == "run" else [])
+    rc, stdout, stderr = _run(capsys, *argv)
+    assert rc == 2 and stdout == "" and stderr.count("\n") == 1
+    assert stderr == (f"ocp: error: {path}: motion.import (line 3): an .amc source needs its "
+                      "skeleton: add 'skeleton: FILE.asf'\n"), stderr
+    assert not (tmp_path / "out").exists()
 
 
 def test_a_model_path_that_is_a_motion(tmp_path, capsys):

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from pathlib import Path
 
 import pytest
 
@@ -16,7 +17,9 @@ def test_version(capsys):
     assert exc.value.code == 0 and capsys.readouterr().out.strip() == f"ocp {__version__}"
 
 
-def test_list_names_models_motions_bodies_and_scenarios(capsys):
+def test_list_names_models_motions_bodies_and_scenarios(capsys, monkeypatch, tmp_path):
+    from ocp.model.store import PROJECT_ROOT
+    monkeypatch.chdir(PROJECT_ROOT)
     assert main(["list", "--json"]) == 0
     rows = json.loads(capsys.readouterr().out)
     assert rows["models"][0] == "default"
@@ -24,6 +27,13 @@ def test_list_names_models_motions_bodies_and_scenarios(capsys):
     assert rows["bodies"] == ["skinny", "macho", "more_macho", "child", "giant", "limp", "slope"]
     assert "scenarios/paper/kick_skinny.yaml" in rows["scenarios"]
     assert "scenarios/real/gait_limp.yaml" in rows["scenarios"]
+    assert not any(Path(s).name.startswith("_") for s in rows["scenarios"])    # bases are not runs
+    # from elsewhere the paths still open: absolute
+    monkeypatch.chdir(tmp_path)
+    assert main(["list", "--json"]) == 0
+    listed = json.loads(capsys.readouterr().out)["scenarios"]
+    assert str(PROJECT_ROOT.resolve() / "scenarios/paper/kick_skinny.yaml") in listed
+    assert all(Path(s).is_file() for s in listed)
     assert main(["list"]) == 0
     assert "  front-kick" in capsys.readouterr().out
 

@@ -148,6 +148,31 @@ def test_a_second_run_into_a_finished_folder_is_refused(swept, capsys):
     assert _snapshot(out) == before
 
 
+def test_resume_after_a_comment_or_a_longer_sweep(swept, tmp_path, capsys):
+    """The scenario file is compared by its settings, not its bytes: a
+    comment keeps every run, and a value added to the sweep runs that one
+    alone (a new user's extended sweep was refused)."""
+    path, out, _ = swept
+    copy = tmp_path / "copy"
+    shutil.copytree(path.parent, copy, ignore=shutil.ignore_patterns("results"))
+    shutil.copytree(out, copy / "results")
+    scen = copy / "hold.yaml"
+    scen.write_text(scen.read_text() + "# a note to myself\n")
+    before = _snapshot(copy / "results")
+    rc, stdout, stderr = _run(capsys, "run", scen, "--out", copy / "results", "--resume", "--quiet")
+    assert rc == 0, stderr
+    assert [json.loads(line)["status"] for line in stdout.splitlines()] == ["skipped", "skipped"]
+    scen.write_text(scen.read_text().replace("    - [{select: lifter, scale: 0.5}]\n",
+                                             "    - [{select: lifter, scale: 0.5}]\n"
+                                             "    - [{select: lifter, scale: 0.75}]\n"))
+    rc, stdout, stderr = _run(capsys, "run", scen, "--out", copy / "results", "--resume", "--quiet")
+    assert rc == 0, stderr
+    assert [json.loads(line)["status"] for line in stdout.splitlines()] == ["skipped", "skipped", "finished"]
+    after = _snapshot(copy / "results")
+    assert all(after[k] == v for k, v in before.items() if k.parts[0] in ("muscles=1", "muscles=2"))
+    assert (copy / "results" / "muscles=3" / "metrics.json").is_file()
+
+
 def test_resume_with_changed_inputs_is_refused(swept, tmp_path, capsys):
     path, out, _ = swept
     copy = tmp_path / "copy"

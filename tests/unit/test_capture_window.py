@@ -6,6 +6,7 @@ import math
 import numpy as np
 import pytest
 
+from ocp.convert.options import ContactOptions, ConversionOptions
 from ocp.errors import MotionError
 from ocp.model import load_model
 from ocp.motion.capture_window import (BELT_KEY, CLIP_KEY, PROFILE_KEY, SHIFT_KEY, WINDOW_KEY,
@@ -133,6 +134,30 @@ def test_a_window_is_cut_from_its_clip_unless_it_spans_it():
     assert CaptureWindow(0.4 * dt, 357 * dt, 358, dt).cut_from_clip() is False     # within half a frame
     assert CaptureWindow(0.0, 300 * dt, 358, dt).cut_from_clip()                   # ends early
     assert CaptureWindow(1.0, 1.6).cut_from_clip() is False                        # clip unknown (a .mot)
+
+
+def test_a_window_of_a_file_without_a_record_is_cut_from_it(tmp_path):
+    """--t0/--t1 inside a coordinate file that records no clip: the file is
+    its own clip, so the window is cut from it and the ends goal holds its
+    seams (a new user's subject01 limp, 0.5–2.5 s of a 0.5–4.0 s file, whipped
+    its ankle through 1500°/s in its first frames without it)."""
+    from ocp.convert.options import WINDOW_ENDS
+    from ocp.motion.source import MotionSpec, load_capture
+    from ocp.motion.sto import write_sto
+    from ocp.motion.tables.coordinates import CoordinateTable
+    from ocp.study.jobs import ConvertJob
+    from ocp.study.run import convert_problem
+    model = load_model("default")
+    t = np.linspace(0.5, 4.0, 351)
+    names = tuple(model.independent_coordinates)
+    path = tmp_path / "still.mot"
+    write_sto(path, CoordinateTable(time=t, labels=names, data=np.zeros((t.size, len(names)))))
+    for t0, t1, cut in ((0.5, 2.5, True), (1.0, 4.0, True), (None, None, False), (0.5, 4.0, False)):
+        cap = load_capture(model, MotionSpec(str(path), t0, t1), detect=False)
+        assert cap.cut_from_file is cut, (t0, t1)
+    _, _, problem = convert_problem(ConvertJob(model, MotionSpec(str(path), 0.5, 2.5),
+                                               options=ConversionOptions(contact=ContactOptions(airborne=True))))
+    assert problem.options.weights.ends == WINDOW_ENDS
 
 
 def test_a_frame_window_takes_frames_whose_printed_times_round_below_it():

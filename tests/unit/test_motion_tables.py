@@ -229,6 +229,20 @@ def test_trc_quirks(tmp_path):
     assert err.value.where == "line 9"
 
 
+def test_trc_units_that_cannot_be_the_datas(tmp_path):
+    """Millimetres under Units m: one line naming line 3 and the unit the
+    values look like (a new user's subject01 walk imported at 54223 cm RMS)."""
+    p = tmp_path / "x.trc"
+    rows = "".join(f"{k + 1}\t{0.01 * k:.2f}\t0\t{900 + k}\t0\t120\t1700\t300\t\n" for k in range(3))
+    p.write_text(TRC.split("1\t0.00000")[0].replace(" cm\t", " m\t") + rows)
+    with pytest.raises(MotionError) as err:
+        read_trc(p)
+    assert err.value.where == "line 3" and "\n" not in str(err.value)
+    assert "Units 'm'" in str(err.value) and "look like mm" in str(err.value)
+    p.write_text(TRC.split("1\t0.00000")[0].replace(" cm\t", " mm\t") + rows)
+    assert read_trc(p).marker("M2")[0].tolist() == pytest.approx([0.12, 1.7, 0.3])
+
+
 # --------------------------------------------------------------------- ExternalLoads
 OLD_XML = """\
 <?xml version="1.0" encoding="UTF-8"?>

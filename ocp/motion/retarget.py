@@ -105,6 +105,12 @@ def _window(motion, t0, t1):
     time = _times(motion)
     lo = time[0] if t0 is None else float(t0)
     hi = time[-1] if t1 is None else float(t1)
+    # A window partly past the clip was silently cut to it: say so, as convert does.
+    step = float(np.median(np.diff(time))) if len(time) > 1 else 0.0
+    if hi > lo and (lo < time[0] - 0.5 * step or hi > time[-1] + 0.5 * step) \
+            and hi > time[0] and lo < time[-1]:
+        raise MotionError(f"time window {lo:g}–{hi:g} s reaches past the clip ({time[0]:g}–"
+                          f"{time[-1]:.6g} s); give --t0/--t1 within it", source=motion.source)
     if isinstance(motion, MarkerTable):
         return motion.window(lo, hi)
     # Frame times are k · frame_time, and files print the frame time rounded

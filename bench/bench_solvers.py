@@ -266,7 +266,7 @@ def _solve_bfgs(problem, stop_J: float | None):
         spent[0] += time.perf_counter() - t0
         return done
 
-    sol = solver.solve(on_evaluation=seen)
+    sol = solver.solve(on_evaluation=seen, plateau=False)      # to the target, not to a plateau
     sol.stats["solve_wall_s"] -= spent[0]
     sol.stats["stop_check_s"] = spent[0]
     return sol, tr, history

@@ -37,6 +37,7 @@ from .goals import goals_of
 from .reduced import Evaluation, ReducedObjective
 from .report import build_solution
 from .solution import Solution
+from .watch import PLATEAU_FLOOR, PlateauRule, SolveWatch, StallRule
 
 #: μ of the initial Hessian G + μ I, relative to G's largest diagonal entry
 #: (measured on the front kick, right leg at 30 %: μ from 5e-8 to 5e-6 of
@@ -54,6 +55,22 @@ class _TimeUp(Exception):
 
 class _Stopped(Exception):
     pass
+
+
+class _Plateau(Exception):
+    pass
+
+
+def plateau_watch() -> SolveWatch:
+    """The watch that ends an IPOPT solve of the paper objective on its
+    feasible plateau (:class:`.watch.PlateauRule`), for BFGS's iterations:
+    BFGS has no rows, so every iterate is feasible, and the least objective
+    so far is the iterate's.  The same rule and status on both sides: IPOPT's
+    plateau counts as converged, and BFGS's now does too."""
+    watch = SolveWatch(rule=StallRule(min_iterations=10 ** 9),
+                       plateau=PlateauRule(floor=PLATEAU_FLOOR["paper"]))
+    watch.start(np.zeros(0), np.zeros(0))
+    return watch
 
 
 def penalty_goals(options):
@@ -76,12 +93,16 @@ class BfgsSolver:
         return self.reduced.duration_factor(theta)
 
     def solve(self, *, scale=None, ext=None, theta0=None, time_cap_s: float | None = None,
-              gradient: str | None = None,
+              gradient: str | None = None, plateau: bool = True,
               on_evaluation: Callable[[float, Evaluation, np.ndarray], bool | None] | None = None) -> Solution:
         """Minimise from ``theta0`` (the capture); ``on_evaluation(t, ev, θ)``
         sees every evaluation (seconds since the start) and stops the
         solve by returning True (status "Stopped_By_Caller": a benchmark
-        that only needs the time to a target)."""
+        that only needs the time to a target).  ``plateau``: stop on the
+        objective's plateau as IPOPT's solves do (:func:`plateau_watch`;
+        status "Feasible_Objective_Plateau", converged) — off for a benchmark
+        that measures the time to a target, which a slow stretch of BFGS may
+        still reach."""
         tr, red = self.tr, self.reduced
         opts = tr.problem.options.solver
         cap = opts.time_cap_s if time_cap_s is None else time_cap_s
@@ -114,9 +135,12 @@ class BfgsSolver:
                 return f, approx_fprime(th, lambda x: evaluate(x).f, 1e-7)
             fun = _Memo(fd)
         iterations = [0]
+        watch = plateau_watch() if plateau else None
 
         def count(_):           # also when the time cap stops it mid-run
             iterations[0] += 1
+            if watch is not None and watch.observe(best["f"], np.zeros(0)):
+                raise _Plateau() if watch.stopped == "plateau" else _Stopped()
 
         bfgs_options = {"maxiter": opts.max_iterations, "gtol": opts.tolerance}
         try:
@@ -130,6 +154,8 @@ class BfgsSolver:
             status, converged = "Maximum_WallTime_Exceeded", False
         except _Stopped:
             status, converged = "Stopped_By_Caller", False
+        except _Plateau:
+            status, converged = "Feasible_Objective_Plateau", True
         wall = time.perf_counter() - t_start
         theta = best["theta"]
         Z = best["Z"] if "Z" in best else red.evaluate(theta, PP).Z

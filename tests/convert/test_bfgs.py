@@ -292,3 +292,24 @@ def test_bfgs_minimises_the_nlp_paper_objective_exactly():
         x = red.nlp_point(theta, ev.Z, PP)
         assert ev.ridge <= 1e-9 * ev.f
         assert float(tr.objective_function(x, p)) == pytest.approx(ev.f - ev.ridge, rel=1e-9, abs=1e-14)
+
+
+def test_bfgs_ends_on_the_objectives_plateau_as_ipopt_does(chain):
+    """With SciPy's own test out of reach (tolerance 1e-14), BFGS ends on the
+    watch's plateau rule — converged, as IPOPT's plateau is — long before its
+    iteration budget; without the rule it runs on to that budget."""
+    from ocp.convert.watch import PlateauRule
+    tr0, _ = chain
+    problem = dataclasses.replace(tr0.problem, options=dataclasses.replace(
+        tr0.problem.options, solver=SolverOptions(method="bfgs", max_iterations=2000, tolerance=1e-14,
+                                                  time_cap_s=300)))
+    b = BfgsSolver(BSplineCollocation(problem))
+    fs = []
+    sol = b.solve(on_evaluation=lambda t, ev, theta: fs.append(ev.f) and False)
+    assert sol.status == "Feasible_Objective_Plateau" and sol.converged is True
+    assert PlateauRule().window < sol.iterations < 2000
+    assert min(fs) < fs[0]
+    short = dataclasses.replace(problem, options=dataclasses.replace(
+        problem.options, solver=dataclasses.replace(problem.options.solver, max_iterations=sol.iterations + 5)))
+    longer = BfgsSolver(BSplineCollocation(short)).solve(plateau=False)
+    assert longer.converged is False and longer.iterations == sol.iterations + 5

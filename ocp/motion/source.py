@@ -12,7 +12,7 @@ called ``walk`` in the working directory does not hide the built-in walk.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -25,7 +25,7 @@ from .contacts import (ContactDetection, ContactPhase, DetectedPhase, GroundFit,
                        detect_contact_phases)
 from .coordinates import model_coordinates
 from .capture_window import CaptureWindow, recorded_window
-from .floor import GroundedMotion, on_ground
+from .floor import GroundedMotion, displaced, on_ground
 from .sto import read_sto
 from .tables.coordinates import CoordinateTable
 
@@ -119,6 +119,23 @@ def coordinate_table(path: str | Path) -> CoordinateTable:
     return read_sto(path)
 
 
+def _raised(model: Model, source: str, q, phases, st: ContactDetection, move_floor: bool):
+    """A built-in motion (it stands on y = 0) and its phases moved onto a
+    ground plane elsewhere, as a capture's floor is moved onto it
+    (``floor: capture``); with ``floor: plane`` a plane farther than the
+    floor tolerance is refused, as a floating capture is."""
+    h = float(st.ground_height_m)
+    if not move_floor:
+        if abs(h) > st.floor_tolerance_m:
+            raise MotionError(f"the built-in motion stands on y = 0 and the ground plane is at y = {h:g} m "
+                              "(contact.ground_height_m) with contact.floor: plane; use floor: capture "
+                              "to move the motion onto the plane", source=source)
+        return q, phases
+    q = displaced(model, q, np.tile([0.0, h, 0.0], (len(q), 1)), source)
+    return q, tuple(replace(ph, footprint=(ph.footprint[0], ph.footprint[1] + h, ph.footprint[2]))
+                    for ph in phases)
+
+
 def load_capture(model: Model, spec: MotionSpec, *, detect: bool = True,
                  detection: ContactDetection | None = None, move_floor: bool = True) -> Capture:
     """The motion of ``spec`` on ``model``.  ``detect``: put a file's
@@ -144,6 +161,10 @@ def load_capture(model: Model, spec: MotionSpec, *, detect: bool = True,
     t0, duration = float(times[0]), float(times[-1] - times[0])
     ground = None
     st = detection or ContactDetection()
+    if builtin and st.ground_height_m and not st.airborne:
+        q, own = _raised(model, spec.source, q, own, st, move_floor)
+        notes.append(f"the built-in motion raised by {st.ground_height_m:g} m onto the ground plane "
+                     f"y = {st.ground_height_m:g} m (contact.ground_height_m)")
     # A model without contact points (a fixed-base arm) has no ground to meet.
     detected = not builtin and detect and spec.contacts is None and bool(model.contact_points)
     if detected:

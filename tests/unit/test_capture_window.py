@@ -169,3 +169,26 @@ def test_a_frame_window_takes_frames_whose_printed_times_round_below_it():
     cut = _window(motion, 2.0, 2.8)
     assert cut.first_frame == 60 and cut.motion.n_frames == 25           # frames 60 … 84 (2.799997 s)
     assert _window(motion, 2.01, 2.8).first_frame == 61                  # a real hundredth of a second later
+
+
+def test_a_built_in_motion_stands_on_a_raised_ground():
+    """contact.ground_height_m ≠ 0 on a built-in motion (it stands on y = 0):
+    the motion and its footprints move onto the plane, as a capture's floor
+    does (the front kick at 0.1 m stalled with its feet 10 cm under the
+    ground); with floor: plane, a plane farther than the tolerance is one
+    line."""
+    from ocp.motion.contacts import ContactDetection
+    from ocp.motion.source import MotionSpec, load_capture
+    model = load_model("default")
+    flat = load_capture(model, MotionSpec("front-kick"))
+    up = load_capture(model, MotionSpec("front-kick"), detection=ContactDetection(ground_height_m=0.1))
+    ty = list(model.independent_coordinates).index("pelvis_ty")
+    np.testing.assert_allclose(up.q[:, ty] - flat.q[:, ty], 0.1, atol=1e-12)
+    others = [i for i in range(up.q.shape[1]) if i != ty]
+    np.testing.assert_array_equal(up.q[:, others], flat.q[:, others])
+    assert [p.footprint[1] - f.footprint[1] for p, f in zip(up.phases, flat.phases)] == pytest.approx(
+        [0.1] * len(flat.phases))
+    assert any("raised by 0.1 m" in n for n in up.notes)
+    with pytest.raises(MotionError, match="stands on y = 0 and the ground plane is at y = 0.5 m"):
+        load_capture(model, MotionSpec("front-kick"), detection=ContactDetection(ground_height_m=0.5),
+                     move_floor=False)

@@ -169,7 +169,7 @@ class BSplineCollocation:
         rows = []
         position = None
         for p, ph in enumerate(self.problem.contacts):
-            if not ph.start <= s <= ph.end:
+            if not ph.start - 1e-9 <= s <= ph.end + 1e-9:      # a phase to the clip's end, as rounded
                 continue
             if position is None:
                 position = self.physics.contact(pose)

@@ -125,6 +125,7 @@ class Scenario:
     options: ConversionOptions = field(default_factory=ConversionOptions)
     external_loads: str | None = None
     points: int | None = None
+    lowpass_hz: float | None = None
     repetitions: int | None = None
     report: tuple[int, ...] = ()
     outputs: Outputs = field(default_factory=Outputs)
@@ -154,10 +155,13 @@ class Scenario:
         if self.mode == "inverse" and fatigue:
             raise ValueError("mode 'inverse' checks one captured motion; a fatigue series "
                              "converts (mode: convert)")
-        if self.mode == "convert" and (self.external_loads is not None or self.points is not None):
-            raise ValueError("external_loads and points belong to mode: inverse")
+        if self.mode == "convert" and (self.external_loads is not None or self.points is not None
+                                       or self.lowpass_hz is not None):
+            raise ValueError("external_loads, points and lowpass_hz belong to mode: inverse")
         if self.points is not None and self.points < 2:
             raise ValueError(f"points must be at least 2, got {self.points}")
+        if self.lowpass_hz is not None and not (0 < self.lowpass_hz < float("inf")):
+            raise ValueError(f"lowpass_hz must be a cut-off frequency > 0 Hz, got {self.lowpass_hz:g}")
 
     @property
     def series(self) -> bool:

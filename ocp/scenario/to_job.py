@@ -169,7 +169,8 @@ def to_job(loaded: Loaded, point: Point, model: Model, folder: Path, baseline=No
         spec = motion_spec(s)
     common = dict(options=s.options, body=s.changes.body(), name=point.title, model_source=model_source)
     if s.mode == "inverse":
-        return InverseJob(model, spec, external_loads=s.external_loads, points=s.points, **common), retargeting
+        return InverseJob(model, spec, external_loads=s.external_loads, points=s.points,
+                          lowpass_hz=s.lowpass_hz, **common), retargeting
     job = ConvertJob(model, spec, effector=s.outputs.effector, **common)
     if s.series:
         return series_job(job, s), retargeting

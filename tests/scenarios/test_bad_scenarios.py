@@ -77,6 +77,9 @@ CASES = [
     ("series-and-in-motion-fatigue", "motion: walk\nrepetitions: 2\nchanges:\n  fatigue: {threshold: 0.5}\n"
                                      "options:\n  fatigue: {threshold: 0.5}\n",
      ["options.fatigue (line 6)", "leave one of them out"]),
+    ("lowpass-in-convert", "motion: walk\nlowpass_hz: 6\n", ["lowpass_hz belong to mode: inverse"]),
+    ("lowpass-not-positive", "motion: walk\nmode: inverse\nlowpass_hz: 0\n",
+     ["lowpass_hz (line 3): must be a cut-off frequency > 0 Hz, got 0"]),
     ("baseline-in-inverse", "motion: {builtin: walk, baseline: true}\nmode: inverse\n",
      ["motion.baseline (line 1): is for mode: convert"]),
 ]

@@ -302,6 +302,14 @@ def test_an_inverse_scenario_checks_the_captured_motion(tmp_path, capsys):
     assert m["mode"] == "inverse" and set(m["reserve_rms"]) == {"theta"}
     assert m["tracking_rms_deg"] < 1e-9            # the kinematics were held
     assert m["reserve_rms"]["theta"] > 0.1         # the 65° hold is out of the muscle's reach
+    # lowpass_hz filters the coordinates first (ocp inverse --lowpass): a hold stays a hold
+    path.write_text(path.read_text() + "lowpass_hz: 6\n")
+    rc, _, stderr = _run(capsys, "run", path, "--out", tmp_path / "filtered", "--quiet")
+    assert rc == 0, stderr
+    notes = json.loads((tmp_path / "filtered" / "problem.json").read_text())["notes"]
+    assert any(n.startswith("coordinates low-pass filtered at 6 Hz") for n in notes), notes
+    filtered = json.loads((tmp_path / "filtered" / "metrics.json").read_text())
+    assert filtered["reserve_rms"]["theta"] == pytest.approx(m["reserve_rms"]["theta"], rel=1e-3)
 
 
 def test_a_run_draws_the_figures_its_scenario_asks_for(tmp_path, capsys):

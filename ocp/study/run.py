@@ -14,7 +14,6 @@ from pathlib import Path
 
 import numpy as np
 
-from ..analysis.derivatives import lowpass
 from ..body.apply import ChangedBody
 from ..body.apply import apply as apply_changes
 from ..convert.ipopt import IpoptSolver
@@ -157,6 +156,7 @@ def _inverse(job: InverseJob, out: Path, events: SolverEvents) -> RunRecord:
     notes = list(cap.notes)
     times, q = cap.times, cap.q
     if job.lowpass_hz is not None:
+        from ..analysis.derivatives import lowpass  # start-up: SciPy's splines (0.5 s) only for a filter
         times, q = lowpass(times, q, job.lowpass_hz)
         notes.append(f"coordinates low-pass filtered at {job.lowpass_hz:g} Hz (third-order Butterworth, "
                      "forward and backward, padded each side: OpenSim's filter)")

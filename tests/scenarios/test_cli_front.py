@@ -60,3 +60,16 @@ def test_one_spelling_of_the_output_flag():
             flags = {s for a in p._actions for s in a.option_strings}
             if "--output" in flags or "--out" in flags:
                 assert {"-o", "--out"} <= flags, p.prog
+
+
+def test_the_command_line_starts_without_scipy():
+    """Building every command's parser imports no SciPy: its splines alone
+    took 0.5 s of each `ocp` call when one module imported them at the top
+    (the low-pass filter of `ocp inverse --lowpass`, which now imports them
+    where it filters)."""
+    import subprocess
+    import sys
+    code = ("import sys\nfrom ocp.cli.main import build_parser\nbuild_parser()\n"
+            "print(sorted(m for m in sys.modules if m == 'scipy' or m.startswith('scipy.')))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120)
+    assert out.stdout.strip() == "[]", out.stdout

@@ -159,12 +159,14 @@ class BSplineCollocation:
         held coordinates of each contact point in a phase at that end less
         its footprint (``fp`` the free footprints, when they are variables)
         — x, y, z, or y alone of a sliding phase; None where no phase holds
-        that end.  Not with ``footprints: penalty``: there the footprints are
-        estimates (a capture's, each point's mid-phase position) held by a
-        deliberately weak penalty, and the ends keep the capture's own poses
-        (the ends goal); fixed and free footprints are consistent, and the
-        ends are held to them as the rows hold the points."""
-        if self.problem.options.contact.footprints == "penalty":
+        that end.  Only with ``footprints: free``, where nothing else holds
+        a foot at the ends: there the limp's first frame had a foot 45 mm off
+        its footprint, 25 mm with this.  Fixed footprints drifted a few mm at
+        the ends (the walk 2.8 mm, 0.8 mm with it) for 2–5 more iterations
+        (the front kick 22 → 24); with the penalty the footprints are
+        estimates (a capture's, each point's mid-phase position) held weakly
+        on purpose, and the ends keep the capture's poses (the ends goal)."""
+        if self.problem.options.contact.footprints != "free":
             return None
         rows = []
         position = None

@@ -108,14 +108,14 @@ def test_the_record_holds_the_footprints_as_solved(tmp_path):
     assert not any("footprint_captured" in c for c in contacts)
 
 
-def test_the_ends_are_held_to_fixed_and_free_footprints_not_to_a_penalty():
+def test_the_ends_are_held_to_free_footprints_only():
     """The end term exists where a phase holds an end and the footprints
-    are fixed or free; with the penalty (a capture's estimated footprints)
-    the ends keep the capture's poses."""
-    for mode in ("fixed", "free"):
+    are free; fixed footprints (a few mm at the ends, for more iterations)
+    and the penalty (a capture's estimated footprints) have none."""
+    tr = small_problem("free", "tracking")
+    C = tr.capture_coefficients
+    drift = [tr.end_footprint_drift(ca.DM(C[end]), s) for end, s in ((0, 0.0), (-1, 1.0))]
+    assert all(d is not None and d.numel() == 3 for d in drift)        # heel at s = 0, toe at s = 1
+    for mode in ("fixed", "penalty"):
         tr = small_problem(mode, "tracking")
-        C = tr.capture_coefficients
-        drift = [tr.end_footprint_drift(ca.DM(C[end]), s) for end, s in ((0, 0.0), (-1, 1.0))]
-        assert all(d is not None and d.numel() == 3 for d in drift)        # heel at s = 0, toe at s = 1
-    tr = small_problem("penalty", "tracking")
-    assert tr.end_footprint_drift(ca.DM(tr.capture_coefficients[0]), 0.0) is None
+        assert tr.end_footprint_drift(ca.DM(tr.capture_coefficients[0]), 0.0) is None

@@ -57,8 +57,7 @@ def test_a_skating_walk_slides_and_the_walk_does_not(walk):
 def test_the_goal_drops_the_horizontal_drift_of_a_sliding_point():
     """f(held) − f(sliding) at a random point is exactly the footprint
     goal's weight · Σ_points w · (dx² + dz²)/(1 cm)² of the toe while on
-    the ground — and, with fixed footprints, the same at the last pose,
-    which the toe's phase holds, weighed like one point (1 / N)."""
+    the ground."""
     for footprints in ("penalty", "fixed"):
         held, slid = (small_problem(footprints, "tracking", toe_slides=s) for s in (False, True))
         rng = np.random.default_rng(5)
@@ -74,11 +73,6 @@ def test_the_goal_drops_the_horizontal_drift_of_a_sliding_point():
         d = pts[3 * toe:3 * toe + 3].T - held.footprint[:, k]
         weight = next(g.weight for g in held.goals if isinstance(g, Footprint))
         expected = weight * np.sum(held.w * on * (d[:, 0] ** 2 + d[:, 2] ** 2)) / FOOTPRINT_UNIT_M ** 2
-        if footprints == "fixed":
-            assert on[-1] and held.problem.contacts[-1].end == 1.0
-            C = held.layout.split(x)["C"]
-            d_end = np.asarray(held.physics.contact(C[-1])).ravel()[3 * k:3 * k + 3] - held.footprint[-1, k]
-            expected += weight * (d_end[0] ** 2 + d_end[2] ** 2) / held.N / FOOTPRINT_UNIT_M ** 2
         assert expected > 1e-3
         diff = float(held.objective_function(x, p)) - float(slid.objective_function(x, p))
         assert diff == pytest.approx(expected, rel=1e-9)

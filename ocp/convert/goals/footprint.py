@@ -36,7 +36,7 @@ class Footprint(Goal):
 
     def terminal(self, end):
         """The clip's first and last frames, each weighed like a collocation
-        point, where the footprints are fixed or free
+        point, where the footprints are free
         (:meth:`.transcription.BSplineCollocation.end_footprint_drift`): the
         points lie inside the spans, and with nothing at the ends the limp's
         first frame had a foot 45 mm off its footprint (docs/scenarios.md,

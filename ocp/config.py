@@ -327,18 +327,34 @@ def did_you_mean(word, choices) -> str:
     return f" (did you mean {close[0]!r}?)" if close else ""
 
 
-def to_dict(obj) -> Any:
-    """Plain data (for YAML/JSON) from a dataclass tree."""
+def _is_default(f: dataclasses.Field, value) -> bool:
+    if f.default is not dataclasses.MISSING:
+        default = f.default
+    elif f.default_factory is not dataclasses.MISSING:
+        default = f.default_factory()
+    else:
+        return False
+    try:
+        return bool(value == default)
+    except Exception:           # values whose == is not a truth (arrays): count as set
+        return False
+
+
+def to_dict(obj, *, changed_only: bool = False) -> Any:
+    """Plain data (for YAML/JSON) from a dataclass tree; ``changed_only``:
+    without the fields at their defaults (at every depth)."""
     if dataclasses.is_dataclass(obj):
-        return {_yaml_name(f.name): to_dict(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+        return {_yaml_name(f.name): to_dict(getattr(obj, f.name), changed_only=changed_only)
+                for f in dataclasses.fields(obj)
+                if not (changed_only and _is_default(f, getattr(obj, f.name)))}
     if isinstance(obj, (tuple, list)):
-        return [to_dict(v) for v in obj]
+        return [to_dict(v, changed_only=changed_only) for v in obj]
     if isinstance(obj, dict):
-        return {k: to_dict(v) for k, v in obj.items()}
+        return {k: to_dict(v, changed_only=changed_only) for k, v in obj.items()}
     if isinstance(obj, float) and math.isinf(obj):
         return "inf" if obj > 0 else "-inf"
     return obj
 
 
-def dump_yaml(obj) -> str:
-    return yaml.safe_dump(to_dict(obj), sort_keys=False, default_flow_style=None)
+def dump_yaml(obj, *, changed_only: bool = False) -> str:
+    return yaml.safe_dump(to_dict(obj, changed_only=changed_only), sort_keys=False, default_flow_style=None)

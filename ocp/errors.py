@@ -43,6 +43,10 @@ class ScenarioError(OcpError):
     """A scenario or options file is malformed."""
 
 
+class InputsChanged(ScenarioError):
+    """--resume refused: a finished or interrupted run's inputs changed since it was made."""
+
+
 class SolveError(OcpError):
     """An optimisation failed in a way the user must hear about."""
 

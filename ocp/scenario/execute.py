@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..config import dump_yaml
-from ..errors import OcpError, ScenarioError, SolveError
+from ..errors import InputsChanged, OcpError, ScenarioError, SolveError
 from ..io import atomic_write_text
 from ..io.atomic import KINDS
 from ..io.solver_log import SOLVER_LOG
@@ -115,7 +115,7 @@ def _plan(loaded: Loaded, point: Point, target: Path, hashes: dict, *, resume: b
         if resume:
             changed = _changed(man, hashes, _settings(loaded))
             if changed:
-                raise ScenarioError(f"--resume refused: {changed} changed since the run in {target} "
+                raise InputsChanged(f"--resume refused: {changed} changed since the run in {target} "
                                     "(its SHA-256 differs from manifest.json); use --force to run "
                                     "it again or choose another --out", source=loaded.path)
             return "skip"
@@ -155,7 +155,7 @@ def _check_interrupted(loaded: Loaded, target: Path, hashes: dict, *, resume: bo
                        "start again, or choose another --out", source=target)
     changed = _changed(read_manifest(staging) or {}, hashes, _settings(loaded))
     if changed:
-        raise ScenarioError(f"--resume refused: {changed} changed since {held} in {staging} began "
+        raise InputsChanged(f"--resume refused: {changed} changed since {held} in {staging} began "
                             "(its SHA-256 differs from manifest.json); use --force to start again or "
                             "choose another --out", source=loaded.path)
 
@@ -165,14 +165,16 @@ AS_WRITTEN_KEY = "(the resolved scenario, paths as written)"
 
 
 def scenario_digests(point: Point, inputs: dict) -> dict:
-    """The resolved scenario's SHA-256 with each input file's path replaced
-    by that file's own SHA-256, so that a project moved or cloned elsewhere
-    still resumes its runs; and (for records written before) its SHA-256 as
-    dumped, paths and all."""
+    """The resolved scenario's SHA-256 — of the settings that differ from
+    their defaults — with each input file's path replaced by that file's own
+    SHA-256, so that a project moved or cloned elsewhere still resumes its
+    runs; and (for records written before) its SHA-256 as dumped, paths and
+    all."""
     text = dump_yaml(point.scenario)
-    # Where the dump wraps its lines depends on the paths' lengths: whitespace
-    # runs are one space for the comparison.
-    portable = " ".join(text.split())
+    # The settings that differ from their defaults: a setting a later ocp
+    # adds (at its default) changes no finished run.  Where the dump wraps
+    # its lines depends on the paths' lengths: whitespace runs are one space.
+    portable = " ".join(dump_yaml(point.scenario, changed_only=True).split())
     for path in sorted(inputs, key=len, reverse=True):
         portable = portable.replace(path, f"sha256:{inputs[path]}")
     return {SCENARIO_KEY: sha256_text(portable), AS_WRITTEN_KEY: sha256_text(text)}

@@ -11,7 +11,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from ..errors import OcpError, SolveError
+from ..errors import InputsChanged, OcpError, SolveError
 from ..io import atomic_write_text
 from ..model.store import PROJECT_ROOT
 from .claims import evaluate
@@ -102,8 +102,15 @@ def reproduce(out: Path = Path("results/paper"), *, folder: Path = PAPER, only=N
         target = out / path.stem
         resume = target.exists()
         try:
-            run_scenario(loaded, target, resume=resume, progress=progress,
-                         argv=["ocp", "reproduce", str(path)])
+            try:
+                run_scenario(loaded, target, resume=resume, progress=progress,
+                             argv=["ocp", "reproduce", str(path)])
+            except InputsChanged:
+                # Its results are of other inputs (or another ocp's settings):
+                # claims must not be judged on them.  Run it again.
+                progress(f"[{path.stem}] its inputs changed since its last run: running it again")
+                run_scenario(loaded, target, force=True, progress=progress,
+                             argv=["ocp", "reproduce", str(path)])
         except SolveError as exc:
             failed.append(exc.line())
         except OcpError as exc:

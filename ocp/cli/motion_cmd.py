@@ -30,6 +30,7 @@ from pathlib import Path
 
 from ..errors import MotionError
 from . import json_out, numbers
+from .inputs_kept import refuse_inputs
 
 # Further `ocp motion` actions live in their own modules, each exposing
 # ``register(actions)`` (``actions`` is the sub-parser group below); missing
@@ -224,12 +225,8 @@ def _export(args: argparse.Namespace) -> int:
         raise OcpError("is a directory; give a file name", source=out)
     if out.exists() and not args.overwrite:
         raise OcpError("already exists; pass --overwrite to replace it", source=out)
-    # --overwrite replaces an earlier export, never an input: the user's capture would be lost.
-    for flag in ("motion", "source", "mapping", "skeleton"):
-        given = getattr(args, flag, None)
-        if given and out.exists() and Path(given).exists() and out.resolve() == Path(given).resolve():
-            raise OcpError(f"is the {'--' + flag if flag != 'motion' else 'motion'} it exports from; "
-                           "give another output file (--overwrite never replaces an input)", source=out)
+    refuse_inputs(out, {"motion": args.motion, "--source": args.source, "--mapping": args.mapping,
+                        "--skeleton": args.skeleton})
     if fmt in SOURCE_FORMATS:
         from .export_source import check_source_args  # start-up (retargeting, the writers)
         src = check_source_args(args, out, fmt)

@@ -29,6 +29,7 @@ from ..errors import OcpError
 from ..motion.capture_window import CaptureWindow
 from ..motion.fitted_body import body_beside, header_entries, implausible_sizes
 from . import json_out, numbers
+from .inputs_kept import refuse_inputs
 
 
 def register(actions) -> None:
@@ -75,13 +76,20 @@ def _import(args: argparse.Namespace) -> int:
     from ..io import atomic_write_text  # start-up
 
     out = Path(args.output)
+    if out.suffix.lower() not in (".mot", ".sto"):
+        raise OcpError("the imported motion is written as model coordinates: give a .mot or .sto "
+                       "file", source=out)
     _check_output(out, args.overwrite)
+    inputs = {"source": args.source, "--model": args.model, "--mapping": args.mapping,
+              "--skeleton": args.skeleton, "--static": args.static, "--setup": args.setup}
+    refuse_inputs(out, inputs)
     model_out = Path(args.model_out) if args.model_out else None
     sizing = not args.no_scale or args.mass is not None
     if model_out is None and sizing:
         model_out = body_beside(out)
     if model_out is not None:
         _check_output(model_out, args.overwrite)
+        refuse_inputs(model_out, inputs)
         if model_out.suffix.lower() != ".json":
             raise OcpError("the sized model is written in ocp's native format: give a .json "
                            "file", source=model_out)

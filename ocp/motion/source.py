@@ -122,15 +122,15 @@ def coordinate_table(path: str | Path) -> CoordinateTable:
 def _raised(model: Model, source: str, q, phases, st: ContactDetection, move_floor: bool):
     """A built-in motion (it stands on y = 0) and its phases moved onto a
     ground plane elsewhere, as a capture's floor is moved onto it
-    (``floor: capture``); with ``floor: plane`` a plane farther than the
-    floor tolerance is refused, as a floating capture is."""
+    (``floor: capture``).  With ``floor: plane`` its heights stay, so its
+    feet would stand off any plane but y = 0: refused (within the floor
+    tolerance a capture's floor is fitted, but a built-in motion's own
+    footprints are exact, and the front kick stalled 5 cm off them)."""
     h = float(st.ground_height_m)
     if not move_floor:
-        if abs(h) > st.floor_tolerance_m:
-            raise MotionError(f"the built-in motion stands on y = 0 and the ground plane is at y = {h:g} m "
-                              "(contact.ground_height_m) with contact.floor: plane; use floor: capture "
-                              "to move the motion onto the plane", source=source)
-        return q, phases
+        raise MotionError(f"the built-in motion stands on y = 0 and the ground plane is at y = {h:g} m "
+                          "(contact.ground_height_m) with contact.floor: plane; use floor: capture "
+                          "to move the motion onto the plane", source=source)
     q = displaced(model, q, np.tile([0.0, h, 0.0], (len(q), 1)), source)
     return q, tuple(replace(ph, footprint=(ph.footprint[0], ph.footprint[1] + h, ph.footprint[2]))
                     for ph in phases)

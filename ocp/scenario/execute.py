@@ -12,6 +12,7 @@ run again and keeps everything finished.
 """
 from __future__ import annotations
 
+import dataclasses
 import datetime as _dt
 import importlib
 import json
@@ -174,7 +175,9 @@ def scenario_digests(point: Point, inputs: dict) -> dict:
     # The settings that differ from their defaults: a setting a later ocp
     # adds (at its default) changes no finished run.  Where the dump wraps
     # its lines depends on the paths' lengths: whitespace runs are one space.
-    portable = " ".join(dump_yaml(point.scenario, changed_only=True).split())
+    # The description is for people: rewording it changes no run.
+    settings = dataclasses.replace(point.scenario, description="")
+    portable = " ".join(dump_yaml(settings, changed_only=True).split())
     for path in sorted(inputs, key=len, reverse=True):
         portable = portable.replace(path, f"sha256:{inputs[path]}")
     return {SCENARIO_KEY: sha256_text(portable), AS_WRITTEN_KEY: sha256_text(text)}

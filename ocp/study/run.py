@@ -138,6 +138,25 @@ def _external_loads(model, loads_file, times):
     return tuple(load.body for load in loads), loads
 
 
+def _filtered(job: InverseJob, cap: Capture):
+    """The capture's coordinates low-pass filtered as OpenSim's ID tool does
+    it: the whole file (a window's own ends would be padded, and differed
+    from OpenSim's by up to 139 N at the pelvis in its first and last
+    fifths), then taken at the window's frames."""
+    from ..analysis.derivatives import lowpass  # start-up: SciPy's splines (0.5 s) only for a filter
+    source = job.motion.source
+    if is_builtin(source):
+        raise OcpError(f"--lowpass filters captured coordinates: the built-in motion '{source}' is "
+                       "smooth, and a cycle whose ends the filter's padding would break", source=source)
+    _, whole = changed_capture(replace(job, motion=replace(job.motion, t0=None, t1=None)), detect=False)
+    dt = float(np.median(np.diff(whole.times)))
+    if not job.lowpass_hz < 0.49 / dt:
+        raise OcpError(f"--lowpass {job.lowpass_hz:g} Hz: a cut-off must be below {0.49 / dt:.4g} Hz, "
+                       f"0.49 × the frame rate (OpenSim's limit)", source=source)
+    grid, q = lowpass(whole.times, whole.q, job.lowpass_hz)
+    return np.column_stack([np.interp(cap.times, grid, q[:, j]) for j in range(q.shape[1])])
+
+
 def _inverse(job: InverseJob, out: Path, events: SolverEvents) -> RunRecord:
     wall0 = time.perf_counter()
     if job.options.solver.method != "ipopt":
@@ -154,13 +173,11 @@ def _inverse(job: InverseJob, out: Path, events: SolverEvents) -> RunRecord:
     changed, cap = changed_capture(job, detect=False)
     model = changed.model
     notes = list(cap.notes)
-    times, q = cap.times, cap.q
+    q = cap.q if job.lowpass_hz is None else _filtered(job, cap)
     if job.lowpass_hz is not None:
-        from ..analysis.derivatives import lowpass  # start-up: SciPy's splines (0.5 s) only for a filter
-        times, q = lowpass(times, q, job.lowpass_hz)
         notes.append(f"coordinates low-pass filtered at {job.lowpass_hz:g} Hz (third-order Butterworth, "
-                     "forward and backward, padded each side: OpenSim's filter)")
-    spline, opts = held_capture(model, times, q, job.options)
+                     "forward and backward, the whole file padded each side: OpenSim's filter)")
+    spline, opts = held_capture(model, cap.times, q, job.options)
     problem = ConversionProblem(model, spline, contacts=cap.phases, springs=changed.springs,
                                 gravity=changed.gravity, loads=changed.forces, options=opts,
                                 name=job.name or str(job.motion.source)).checked()

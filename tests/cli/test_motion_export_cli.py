@@ -207,11 +207,11 @@ def test_overwrite_never_replaces_an_input(tmp_path, capsys):
     rc, lines, err = _run(capsys, ["motion", "export", str(mot), "--model", "default",
                                    "-o", str(mot), "--overwrite"])
     assert rc == 2 and lines == []
-    assert err == [f"ocp: error: {mot}: is the motion it exports from; give another output file "
+    assert err == [f"ocp: error: {mot}: is the motion it reads; give another output file "
                    "(--overwrite never replaces an input)"]
     src = tmp_path / "capture.bvh"
     src.write_text("HIERARCHY\n")
     rc, _, err = _run(capsys, ["motion", "export", str(mot), "--model", "default", "--source", str(src),
                                "-o", str(tmp_path / "." / "capture.bvh"), "--overwrite"])
-    assert rc == 2 and len(err) == 1 and "is the --source it exports from" in err[0]
+    assert rc == 2 and len(err) == 1 and "is the --source it reads" in err[0]
     assert mot.read_bytes() == before and src.read_text() == "HIERARCHY\n"

@@ -115,3 +115,26 @@ def test_truncated_bvh_and_other_mistakes(tmp_path, capsys):
     line = _one_line_error(capsys, ["motion", "import", str(bvh), "--model", "default",
                                     "--mapping", "opensim_subject01", "-o", str(out)], out)
     assert "mapping is for markers data but the source holds a skeleton" in line
+
+
+def test_overwrite_never_replaces_an_input(tmp_path, capsys):
+    """--overwrite replaces an earlier import's files, never the capture, the
+    model or a setup file (a new user's BVH became a .mot table, and the model
+    given with --model the sized one); the motion must be a .mot or .sto."""
+    import shutil
+    bvh = tmp_path / "src.bvh"
+    shutil.copy(shared_file("data", "bandai-namco-NC", "dataset-1_walk_normal_001.bvh"), bvh)
+    model = tmp_path / "mine.json"
+    model.write_text("{}")
+    before = bvh.read_bytes()
+    for argv, line in [
+        (["-o", str(bvh)], f"ocp: error: {bvh}: the imported motion is written as model coordinates: give "
+                           "a .mot or .sto file"),
+        (["-o", str(tmp_path / "x.mot"), "--model-out", str(model)],
+         f"ocp: error: {model}: is the --model it reads; give another output file (--overwrite never "
+         "replaces an input)"),
+    ]:
+        (tmp_path / "x.mot").write_text("earlier\n")
+        rc, lines, err = _run(capsys, ["motion", "import", str(bvh), "--model", str(model), *argv, "--overwrite"])
+        assert rc == 2 and err == [line], err
+    assert bvh.read_bytes() == before and model.read_text() == "{}"

@@ -82,3 +82,28 @@ def test_lowpass_gives_opensims_own_root_residuals(tmp_path):
     for c in ("pelvis_tx_force", "pelvis_ty_force", "pelvis_tilt_moment"):
         assert rms[6, c] < 0.1, (c, rms[6, c])
         assert rms[None, c] > 3 * rms[6, c], (c, rms[None, c], rms[6, c])
+    # A window is filtered as part of the whole file, as OpenSim filters it:
+    # its ends agree too (filtered alone, they were up to 139 N apart).
+    out = tmp_path / "window"
+    assert main(["inverse", *map(str, args), "--lowpass", "6", "--t0", "0.5", "--t1", "1.5", "--out", str(out)]) == 0
+    ours = read_sto(out / "balance.sto")
+    for c in ("pelvis_tx_force", "pelvis_ty_force", "pelvis_tilt_moment"):
+        ref = np.interp(ours.time, reference.time, reference.column(c))
+        assert np.sqrt(np.mean((ours.column(c) - ref) ** 2)) < 0.2 * np.sqrt(np.mean(ref ** 2)), c
+        assert np.max(np.abs(ours.column(c) - ref)) < 0.25 * np.max(np.abs(ref)), c
+
+
+def test_lowpass_refuses_what_it_cannot_filter(tmp_path, capsys):
+    """A cut-off at or above 0.49 × the frame rate (OpenSim's limit: it
+    filtered at 29.4 Hz whatever was asked), and a built-in motion (smooth,
+    a cycle whose ends the padding would break): one line each."""
+    d = shared_file("data", "opensim-models")
+    motion = d / "gait10dof18musc_walk" / "subject01_walk_IK.mot"
+    assert main(["inverse", str(d / "models" / "gait10dof18musc_subject01.osim"), str(motion),
+                 "--lowpass", "1e9", "--out", str(tmp_path / "a")]) == 2
+    err = capsys.readouterr().err
+    assert err == (f"ocp: error: {motion}: --lowpass 1e+09 Hz: a cut-off must be below 29.4 Hz, 0.49 × "
+                   "the frame rate (OpenSim's limit)\n")
+    assert main(["inverse", "default", "walk", "--lowpass", "6", "--out", str(tmp_path / "b")]) == 2
+    assert "the built-in motion 'walk' is smooth" in capsys.readouterr().err
+    assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()

@@ -178,14 +178,19 @@ def test_resume_with_changed_inputs_is_refused(swept, tmp_path, capsys):
     copy = tmp_path / "copy"
     shutil.copytree(path.parent, copy, ignore=shutil.ignore_patterns("results"))
     shutil.copytree(out, copy / "results")
-    # the same file with another description: the scenario file's SHA-256 changes
     scen = copy / "hold.yaml"
     before = _snapshot(copy / "results")
     # The same files under other paths (the project moved or cloned): the runs are kept.
     rc, stdout, stderr = _run(capsys, "run", scen, "--out", copy / "results", "--resume", "--quiet")
     assert rc == 0, stderr
     assert [json.loads(line)["status"] for line in stdout.splitlines()] == ["skipped", "skipped"]
+    # another description: words for people, the same runs
     scen.write_text(scen.read_text().replace("description: the", "description: now the"))
+    rc, stdout, stderr = _run(capsys, "run", scen, "--out", copy / "results", "--resume", "--quiet")
+    assert rc == 0, stderr
+    assert [json.loads(line)["status"] for line in stdout.splitlines()] == ["skipped", "skipped"]
+    # another setting: refused
+    scen.write_text(scen.read_text().replace("n_spans: 12", "n_spans: 13"))
     rc, _, stderr = _run(capsys, "run", scen, "--out", copy / "results", "--resume")
     assert rc == 2 and "--resume refused" in stderr, stderr     # the copy's own scenario changed
     rc, _, stderr = _run(capsys, "run", path, "--out", copy / "results", "--resume")

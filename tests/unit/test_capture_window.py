@@ -175,8 +175,8 @@ def test_a_built_in_motion_stands_on_a_raised_ground():
     """contact.ground_height_m ≠ 0 on a built-in motion (it stands on y = 0):
     the motion and its footprints move onto the plane, as a capture's floor
     does (the front kick at 0.1 m stalled with its feet 10 cm under the
-    ground); with floor: plane, a plane farther than the tolerance is one
-    line."""
+    ground); with floor: plane, which keeps the heights, any other plane is
+    one line."""
     from ocp.motion.contacts import ContactDetection
     from ocp.motion.source import MotionSpec, load_capture
     model = load_model("default")
@@ -189,6 +189,7 @@ def test_a_built_in_motion_stands_on_a_raised_ground():
     assert [p.footprint[1] - f.footprint[1] for p, f in zip(up.phases, flat.phases)] == pytest.approx(
         [0.1] * len(flat.phases))
     assert any("raised by 0.1 m" in n for n in up.notes)
-    with pytest.raises(MotionError, match="stands on y = 0 and the ground plane is at y = 0.5 m"):
-        load_capture(model, MotionSpec("front-kick"), detection=ContactDetection(ground_height_m=0.5),
-                     move_floor=False)
+    for h in (0.5, 0.05):            # beyond and within a capture's floor tolerance
+        with pytest.raises(MotionError, match=f"stands on y = 0 and the ground plane is at y = {h:g} m"):
+            load_capture(model, MotionSpec("front-kick"), detection=ContactDetection(ground_height_m=h),
+                         move_floor=False)

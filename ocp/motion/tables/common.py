@@ -78,6 +78,6 @@ def window_mask(time: np.ndarray, t0: float, t1: float, source, kind: str,
         raise MotionError(f"window [{t0}, {t1}] s is empty; give t0 <= t1", source=source)
     mask = (time >= t0 - tolerance) & (time <= t1 + tolerance)
     if not mask.any():
-        raise MotionError(f"no {kind} lies in the window [{t0}, {t1}] s; the data cover "
-                          f"{time[0]:.6g} - {time[-1]:.6g} s", source=source)
+        raise MotionError(f"no {kind} lies in the window {t0:g}–{t1:g} s; the data cover "
+                          f"{time[0]:.6g}–{time[-1]:.6g} s", source=source)
     return mask

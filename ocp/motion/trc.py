@@ -48,7 +48,6 @@ def _check_units(positions: np.ndarray, unit_text: str, scale: float, path) -> N
                       source=path, where="line 3")
 
 
-
 def _fields(line: str) -> list[str]:
     return [f.strip() for f in line.rstrip("\r\n").split("\t")]
 

@@ -173,8 +173,9 @@ def _inverse(job: InverseJob, out: Path, events: SolverEvents) -> RunRecord:
     changed, cap = changed_capture(job, detect=False)
     model = changed.model
     notes = list(cap.notes)
-    q = cap.q if job.lowpass_hz is None else _filtered(job, cap)
+    q = cap.q
     if job.lowpass_hz is not None:
+        q = _filtered(job, cap)
         notes.append(f"coordinates low-pass filtered at {job.lowpass_hz:g} Hz (third-order Butterworth, "
                      "forward and backward, the whole file padded each side: OpenSim's filter)")
     spline, opts = held_capture(model, cap.times, q, job.options)

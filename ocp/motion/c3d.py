@@ -24,7 +24,7 @@ import numpy as np
 from ..errors import MotionError
 from .c3d_check import announced, check_structure
 from .tables.c3d_record import AnalogTable, C3DRecord, ForcePlatform
-from .tables.markers import MarkerTable, describe_gaps
+from .tables.markers import MarkerTable, check_marker_units, describe_gaps
 from .trc import UNIT_TO_METRES
 
 _NON_MARKER_GROUPS = ("ANGLES", "FORCES", "MOMENTS", "POWERS", "SCALARS", "REACTIONS")
@@ -124,6 +124,7 @@ def read_c3d(path: str | os.PathLike, markers: Sequence[str] | None = None) -> C
     residuals = data.get("meta_points", {}).get("residuals")
     if residuals is not None:
         xyz[np.asarray(residuals)[0][keep].T < 0] = np.nan
+    check_marker_units(xyz, unit, scale, path, "POINT:UNITS", "POINT:UNITS")
     first = int(header["points"]["first_frame"])
     time = (first + np.arange(n_frames)) / rate
     gaps = describe_gaps(time, names, xyz)

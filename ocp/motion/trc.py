@@ -15,39 +15,16 @@ from __future__ import annotations
 
 import math
 import os
-import warnings
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import MotionError
 from .tables.common import check_increasing, read_lines
-from .tables.markers import MarkerTable, describe_gaps
+from .tables.markers import MarkerTable, check_marker_units, describe_gaps
 
 UNIT_TO_METRES = {"mm": 1e-3, "millimeters": 1e-3, "cm": 1e-2, "dm": 0.1, "m": 1.0,
                   "meters": 1.0, "in": 0.0254, "inches": 0.0254}
-#: No capture's markers span more than this in one frame (a body is ~2 m;
-#: a millimetre file read as metres spans ~1700 m).
-MAX_SPAN_M = 20.0
-
-
-def _check_units(positions: np.ndarray, unit_text: str, scale: float, path) -> None:
-    """One line when the Units on line 3 cannot be the data's: the markers'
-    median extent over the frames is larger than any body."""
-    with np.errstate(invalid="ignore"), warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)          # frames with no marker at all
-        extent = np.nanmax(np.nanmax(positions, axis=1) - np.nanmin(positions, axis=1), axis=1)
-    extent = extent[np.isfinite(extent)]
-    if not extent.size or np.median(extent) <= MAX_SPAN_M:
-        return
-    span = float(np.median(extent))
-    fits = [u for u in ("mm", "cm") if 0.2 <= span * UNIT_TO_METRES[u] / scale <= 5.0]
-    hint = f"; the values look like {fits[0]}" if fits else ""
-    raise MotionError(f"with Units {unit_text!r} the markers span {span:.4g} m in a frame (the "
-                      f"median), larger than any body{hint}: set Units on line 3 to the data's",
-                      source=path, where="line 3")
-
-
 def _fields(line: str) -> list[str]:
     return [f.strip() for f in line.rstrip("\r\n").split("\t")]
 
@@ -142,7 +119,7 @@ def read_trc(path: str | os.PathLike) -> MarkerTable:
         notes.append(f"header says NumFrames={declared_n} but the file has {len(rows)} rows; "
                      "the rows were used")
     positions = np.array(rows, float).reshape(len(rows), m, 3) * scale
-    _check_units(positions, unit_text, scale, path)
+    check_marker_units(positions, unit_text, scale, path, "line 3", "Units on line 3")
     time = np.array(times)
     if not np.all(np.isfinite(time)):
         k = int(np.flatnonzero(~np.isfinite(time))[0])

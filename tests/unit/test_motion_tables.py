@@ -1,11 +1,13 @@
 """Motion data objects and the text readers/writers, on small hand-made files."""
 import math
 
+import ezc3d
 import numpy as np
 import pytest
 from scipy.interpolate import CubicSpline
 
 from ocp.errors import MotionError
+from ocp.motion.c3d import read_c3d
 from ocp.motion.csv_io import write_csv
 from ocp.motion.external_loads import read_external_loads
 from ocp.motion.sto import read_sto, write_sto
@@ -238,10 +240,55 @@ def test_trc_units_that_cannot_be_the_datas(tmp_path):
     with pytest.raises(MotionError) as err:
         read_trc(p)
     assert err.value.where == "line 3" and "\n" not in str(err.value)
-    assert "Units 'm'" in str(err.value) and "look like mm" in str(err.value)
+    assert "units 'm'" in str(err.value) and "look like mm" in str(err.value)
+    assert "set Units on line 3" in str(err.value)
     p.write_text(TRC.split("1\t0.00000")[0].replace(" cm\t", " mm\t") + rows)
     assert read_trc(p).marker("M2")[0].tolist() == pytest.approx([0.12, 1.7, 0.3])
 
+
+@pytest.mark.parametrize("declared, factor, looks", [
+    ("cm", 1000.0, "mm"),      # millimetres under cm: 17 m
+    ("mm", 1.0, "m"),          # metres under mm: 1.7 mm
+    ("m", 100.0, "cm"),        # centimetres under m: 170 m
+])
+def test_trc_units_off_by_one_step(tmp_path, declared, factor, looks):
+    """Each one-step unit mistake on a three-marker body 1.7 m tall is one
+    line naming line 3 and the unit the values look like; the right unit
+    reads."""
+    def trc(unit):
+        head = TRC.split("Frame#")[0].replace(" cm\t", f" {unit}\t").replace("     2\t", "     3\t")
+        rows = "".join(f"{k + 1}\t{0.01 * k:.2f}\t" + "\t".join(
+            f"{factor * v:.6g}" for v in (0, 0.9, 0, 0.1, 1.7, 0.3, 0.2, 0.05, 0.1)) + "\n" for k in range(3))
+        return head + "Frame#\tTime\tA\t\t\tB\t\t\tC\t\t\t\n\t\tX1\tY1\tZ1\tX2\tY2\tZ2\tX3\tY3\tZ3\n" + rows
+    p = tmp_path / "x.trc"
+    p.write_text(trc(declared))
+    with pytest.raises(MotionError) as err:
+        read_trc(p)
+    assert err.value.where == "line 3" and f"look like {looks}" in str(err.value)
+    p.write_text(trc(looks))
+    assert read_trc(p).marker("B")[0].tolist() == pytest.approx([0.1, 1.7, 0.3])
+
+
+
+@pytest.mark.parametrize("declared, looks", [("m", "mm"), ("mm", None)])
+def test_c3d_point_units_that_cannot_be_the_datas(tmp_path, declared, looks):
+    """The same check on a C3D's POINT:UNITS: millimetres declared as metres
+    name the unit they look like; declared right, they read (1.7 m)."""
+    c = ezc3d.c3d()
+    c["parameters"]["POINT"]["RATE"]["value"] = [100]
+    c["parameters"]["POINT"]["LABELS"]["value"] = ("A", "B", "C")
+    c.add_parameter("POINT", "UNITS", [declared])
+    pts = np.ones((4, 3, 5))
+    pts[:3] = np.array([[0, 900, 0], [100, 1700, 300], [200, 50, 100]], float).T[:, :, None]
+    c["data"]["points"] = pts
+    p = tmp_path / "x.c3d"
+    c.write(str(p))
+    if looks is None:
+        assert read_c3d(p).markers.marker("B")[0].tolist() == pytest.approx([0.1, 1.7, 0.3])
+        return
+    with pytest.raises(MotionError) as err:
+        read_c3d(p)
+    assert err.value.where == "POINT:UNITS" and f"look like {looks}" in str(err.value)
 
 # --------------------------------------------------------------------- ExternalLoads
 OLD_XML = """\

@@ -1,6 +1,7 @@
 """Marker trajectories, their gaps and gap filling."""
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 from typing import Mapping, Sequence
@@ -22,6 +23,44 @@ class MarkerGaps:
     longest_start: int | None = None
     longest_end: int | None = None
     longest_span_s: tuple[float, float] | None = None
+
+
+#: A body's markers span between these in one frame (the median over the
+#: frames): an arm's three markers 0.34–0.57 m, a walking body 1.5–1.8 m (the
+#: shared .trc files).  Millimetres read as metres span ~1700 m, millimetres
+#: read as centimetres 17 m, metres read as millimetres 1.7 mm.
+MARKER_SPAN_M = (0.02, 10.0)
+#: Markers it takes to say a span is too small (two may sit 2 cm apart) or
+#: too large.
+MARKERS_FOR_SMALL, MARKERS_FOR_LARGE = 3, 2
+
+
+def check_marker_units(positions: np.ndarray, unit_text: str, scale: float, source, where: str,
+                       key: str) -> None:
+    """One line when the declared unit cannot be the data's: the markers'
+    median extent in a frame (``positions`` in metres, frames × markers × 3)
+    lies outside :data:`MARKER_SPAN_M`.  ``key`` names the declaration
+    ("Units on line 3", "POINT:UNITS") for the fix."""
+    if positions.ndim != 3:
+        return
+    seen = np.isfinite(positions).all(axis=2).sum(axis=1)
+    if not np.any(seen >= MARKERS_FOR_LARGE):
+        return
+    with np.errstate(invalid="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)          # markers missing in a frame
+        P = positions[seen >= MARKERS_FOR_LARGE]
+        extent = np.nanmax(np.nanmax(P, axis=1) - np.nanmin(P, axis=1), axis=1)
+    span = float(np.median(extent))
+    lo, hi = MARKER_SPAN_M
+    if span <= hi and (span >= lo or np.median(seen) < MARKERS_FOR_SMALL):
+        return
+    raw = span / scale                                            # in the file's own numbers
+    fits = [u for u, k in (("mm", 1e-3), ("cm", 1e-2), ("m", 1.0)) if 0.2 <= raw * k <= 5.0]
+    hint = f"; the values look like {fits[0]}" if fits else ""
+    size = "larger than any body" if span > hi else "smaller than any body"
+    raise MotionError(f"with units {unit_text!r} the markers span {span:.4g} m in a frame (the "
+                      f"median), {size}{hint}: set {key} to the data's unit",
+                      source=source, where=where)
 
 
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:

@@ -9,7 +9,7 @@ from ..convert.options import ConversionOptions, load_options
 from ..convert.solve import INVERSE_OPTIONS
 from ..model.store import load_model
 from ..motion.fitted_body import recorded_body
-from ..motion.source import MotionSpec
+from ..motion.source import MotionSpec, is_builtin
 from ..motion.sto import read_sto
 from ..study.jobs import ConvertJob, InverseJob
 from ..study.run import run
@@ -46,8 +46,19 @@ def _convert(args) -> int:
     job = ConvertJob(load_model(source), MotionSpec(args.motion, args.t0, args.t1, args.contacts,
                                                     fill_missing=args.fill_missing),
                      options=options, model_source=source)
-    _report(args.out, run(job, args.out, overwrite=args.overwrite).metrics)
+    record = run(job, args.out, overwrite=args.overwrite)
+    # What was done to a capture before solving (the floor it was moved onto,
+    # a treadmill's belt taken out, the phases detected) changes the motion
+    # the result is judged against: said on stderr as well as in problem.json.
+    # A built-in motion's first note is its description, not news.
+    _notes(record.notes[1:] if is_builtin(args.motion) else record.notes)
+    _report(args.out, record.metrics)
     return 0
+
+
+def _notes(notes) -> None:
+    for note in notes:
+        print(f"ocp: note: {note}", file=sys.stderr)
 
 
 def _inverse(args) -> int:
@@ -61,8 +72,7 @@ def _inverse(args) -> int:
     # Said where it is read: a motion checked without any ground (no loads,
     # no phases) has the root carry the body's weight, and "converged" alone
     # would read as a clean check.
-    for note in record.notes:
-        print(f"ocp: note: {note}", file=sys.stderr)
+    _notes(record.notes)
     _report(args.out, record.metrics)
     return 0
 

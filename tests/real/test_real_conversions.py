@@ -15,11 +15,19 @@ def _import_and_convert(tmp_path, capsys, src, *import_args, model="default") ->
     assert main(["motion", "import", str(src), *map(str, import_args), "--model", str(model),
                  "-o", str(mot)]) == 0
     out = tmp_path / "run"
-    assert main(["convert", str(model), str(mot), "--out", str(out)]) == 0
     capsys.readouterr()
+    assert main(["convert", str(model), str(mot), "--out", str(out)]) == 0
     metrics = json.loads((out / "metrics.json").read_text())
     problem = json.loads((out / "problem.json").read_text())
+    _notes_said(capsys.readouterr().err, problem)
     return metrics, problem
+
+
+def _notes_said(stderr: str, problem: dict) -> None:
+    """Every note of the record (the floor, the belt, the phases) is on stderr too."""
+    assert problem["notes"]
+    for note in problem["notes"]:
+        assert f"ocp: note: {note}\n" in stderr, (note, stderr)
 
 
 def _physically_performed(m: dict, problem: dict) -> None:
@@ -68,9 +76,9 @@ def test_subject01_ik_mot_0_5_to_2_5_s(tmp_path, capsys):
     mot = shared_file(*data, "gait2392_walk", "subject01_walk1_ik.mot")
     out = tmp_path / "run"
     assert main(["convert", str(osim), str(mot), "--t0", "0.5", "--t1", "2.5", "--out", str(out)]) == 0
-    capsys.readouterr()
     m = json.loads((out / "metrics.json").read_text())
     problem = json.loads((out / "problem.json").read_text())
+    _notes_said(capsys.readouterr().err, problem)
     _physically_performed(m, problem)
     assert any("treadmill" in n for n in problem["notes"])
     assert len(problem["contacts"]) >= 8                        # both feet, several steps

@@ -116,6 +116,7 @@ def _headline(results: dict) -> dict:
     if kick and "kick_conversion_s" in kick:
         out["kick_conversion_s"] = kick["kick_conversion_s"]
         out["kick_process_s"] = kick.get("kick_process_s")
+        out["kick_conversion_compiled_s"] = kick.get("compiled", {}).get("kick_conversion_s")
         out["fatigue_resolve_mean_s"] = kick["fatigue"]["per_resolve_mean_s"]
     sc = results.get("scaling")
     if sc and "scaling" in sc:

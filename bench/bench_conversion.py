@@ -10,6 +10,7 @@ The solvers on the paper's problem (IPOPT against the paper's BFGS) are in
 """
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 import tempfile
@@ -22,6 +23,7 @@ import numpy as np
 from . import PROJECT, fit_exponent, table
 
 KICK_TARGET_S = 2.0                  # issue 16: the front kick converted in under 2 s
+KICK_REPEATS = 3                     # each way; the median is kept
 FATIGUE_SERIES = (0.8, 0.6, 0.5, 0.4, 0.3)   # the kick stays feasible down to about 0.5
 N_SPANS = (12, 25, 50, 100)          # × 2 Gauss points: N = 24, 50, 100, 200
 N_SPANS_QUICK = (12, 25)
@@ -60,27 +62,49 @@ def kick_problem(model, options):
 # ---------------------------------------------------------------- 2. one kick, fatigue series
 def run_kick(quick: bool = False) -> dict:
     from ocp.convert.ipopt import IpoptSolver, WarmStart
-    from ocp.convert.options import ConversionOptions
+    from ocp.convert.options import ConversionOptions, SolverOptions
     from ocp.motion.source import MotionSpec
     from ocp.study.jobs import ConvertJob
     from ocp.study.run import run as run_job
     from ocp.convert.transcription import BSplineCollocation
     model = default_model()
+    compiled = ConversionOptions(solver=SolverOptions(compiled=True))
+    walls: dict[str, list[float]] = {"plain": [], "compiled": []}
+    saved = os.environ.get("OCP_CACHE_DIR")
     with tempfile.TemporaryDirectory(prefix="ocp-bench-") as tmp:
-        # The conversion in a process that has converted once before (untimed):
-        # imports, the muscle-path fit (remembered in-process) and CasADi's
-        # first calls are paid; every point function is built anew.  The
-        # whole `ocp convert` process, which pays them, is timed too.
-        run_job(ConvertJob(model, MotionSpec("front-kick")), Path(tmp) / "warm-up")
-        t0 = time.perf_counter()
-        metrics = run_job(ConvertJob(model, MotionSpec("front-kick")), Path(tmp) / "kick").metrics
-        wall = time.perf_counter() - t0
+        os.environ["OCP_CACHE_DIR"] = str(Path(tmp) / "cache")
+        try:
+            # The conversion in a process that has converted once before (untimed):
+            # imports, the muscle-path fit (remembered in-process) and CasADi's
+            # first calls are paid; every point function is built anew.  The
+            # whole `ocp convert` process, which pays them, is timed too.
+            run_job(ConvertJob(model, MotionSpec("front-kick")), Path(tmp) / "warm-up")
+            # solver.compiled: its blocks compiled once into an empty cache
+            # (untimed, the cost reported), then loaded by the timed runs.
+            first = run_job(ConvertJob(model, MotionSpec("front-kick"), options=compiled), Path(tmp) / "compile")
+            compile_s = float(sum(c["compile_s"] for c in first.solution.stats.get("compiled", [])))
+            for k in range(KICK_REPEATS):            # alternating, so that load drifts hit both
+                for kind, options in (("plain", ConversionOptions()), ("compiled", compiled)):
+                    t0 = time.perf_counter()
+                    rec = run_job(ConvertJob(model, MotionSpec("front-kick"), options=options),
+                                  Path(tmp) / f"{kind}-{k}")
+                    walls[kind].append(time.perf_counter() - t0)
+                    if kind == "plain":
+                        metrics = rec.metrics
+        finally:
+            if saved is None:
+                os.environ.pop("OCP_CACHE_DIR", None)
+            else:
+                os.environ["OCP_CACHE_DIR"] = saved
         t0 = time.perf_counter()
         proc = subprocess.run([sys.executable, "-m", "ocp", "convert", "default", "front-kick", "--out",
                                str(Path(tmp) / "process")], capture_output=True, text=True, check=False, cwd=PROJECT)
         process_s = time.perf_counter() - t0 if proc.returncode == 0 else None
+    wall, wall_compiled = float(np.median(walls["plain"])), float(np.median(walls["compiled"]))
     out = {"kick_conversion_s": wall, "kick_process_s": process_s, "target_s": KICK_TARGET_S,
-           "meets_target": wall < KICK_TARGET_S,
+           "meets_target": wall < KICK_TARGET_S, "walls_s": walls["plain"],
+           "compiled": {"kick_conversion_s": wall_compiled, "walls_s": walls["compiled"],
+                        "compile_once_s": compile_s, "meets_target": wall_compiled < KICK_TARGET_S},
            "converged": metrics["converged"], "status": metrics["status"],
            "iterations": metrics["iterations"], "solve_wall_s": metrics["solve_wall_s"],
            "n_collocation": metrics["n_collocation"], "tracking_rms_deg": metrics["tracking_rms_deg"],
@@ -124,6 +148,10 @@ def report_kick(r: dict) -> str:
              f"{'MET' if r['meets_target'] else 'NOT MET'}); {r['status']}, {r['iterations']} iterations, "
              f"solve {r['solve_wall_s']:.2f} s; the whole `ocp convert default front-kick` process (imports, "
              f"path fit): {_seconds(r.get('kick_process_s'))}",
+             f"the same with solver.compiled, its blocks loaded from the cache: "
+             f"{r['compiled']['kick_conversion_s']:.2f} s (median of {len(r['compiled']['walls_s'])}, alternating "
+             f"with the plain runs; target: {'MET' if r['compiled']['meets_target'] else 'NOT MET'}); compiling "
+             f"them once beforehand, untimed: {r['compiled']['compile_once_s']:.1f} s",
              f"fatigue series: solver built once in {f['build_s']:.2f} s, first solve "
              f"{f['first_solve_s']:.2f} s ({f['first_status']}, {f['first_iterations']} iter); each re-solve "
              f"warm-started from the previous one:",

@@ -16,13 +16,14 @@ states' end values) are differentiated directly.
 """
 from __future__ import annotations
 
+import inspect
 import os
 
 import casadi as ca
 import numpy as np
 
 from ..numerics.buffered import BufferedMap
-from ..numerics.compiled import compile_function
+from ..numerics.compiled import compile_derived
 from .goals import End
 from .states.quadrature import Quadrature
 
@@ -74,18 +75,28 @@ def point_functions(tr, goals=None, *, hessian: str | None = None, only_hessian:
     place = ca.DM(ca.Sparsity.triplet(int(idx.size), tr.ny, list(range(idx.size)), idx.tolist()),
                   1.0) if idx.size < tr.ny else None
     to_y = (lambda d: d) if place is None else (lambda d: ca.mtimes(d, place))
-    hess, grad = ca.hessian(lag, yd)
-    if place is not None:
-        hess, grad = ca.mtimes(place.T, ca.mtimes(hess, place)), ca.mtimes(place.T, grad)
-    name = "point_H_gauss_newton" if hessian == "gauss-newton" else "point_H"
-    out = {"H": ca.Function(name, [y, pp, sf, mu], [hess, grad]), "n_g": g.numel()}
+    F = ca.Function("point_F", [y, pp], [g, phi])
+
+    h_name = "point_H_gauss_newton" if hessian == "gauss-newton" else "point_H"
+
+    def point_H():
+        hess, grad = ca.hessian(lag, yd)
+        if place is not None:
+            hess, grad = ca.mtimes(place.T, ca.mtimes(hess, place)), ca.mtimes(place.T, grad)
+        return ca.Function(h_name, [y, pp, sf, mu], [hess, grad])
+
+    def recipe() -> tuple[bytes, ...]:
+        # A compiled block's key: what it is derived from — F (g and φ), the
+        # part of y differentiated, the rows whose curvature is kept — and how.
+        kept = np.asarray(keep, float) if hessian == "gauss-newton" else np.zeros(0)
+        return (F.serialize().encode(), idx.astype(np.int64).tobytes(), kept.tobytes(),
+                inspect.getsource(point_functions).encode())
     if only_hessian:
-        return out
-    return dict(out, **{
-        "F": ca.Function("point_F", [y, pp], [g, phi]),
-        "J": ca.Function("point_J", [y, pp], [to_y(ca.jacobian(g, yd))]),
-        "grad": ca.Function("point_grad", [y, pp], [to_y(ca.gradient(phi, yd).T).T]),
-    })
+        return {"H": compiled_block(tr, h_name, point_H, recipe), "n_g": g.numel()}
+    J = compiled_block(tr, "point_J", lambda: ca.Function("point_J", [y, pp], [to_y(ca.jacobian(g, yd))]),
+                       recipe)
+    return {"F": F, "J": J, "H": compiled_block(tr, h_name, point_H, recipe), "n_g": g.numel(),
+            "grad": ca.Function("point_grad", [y, pp], [to_y(ca.gradient(phi, yd).T).T])}
 
 
 # The blocks worth compiling (``solver.compiled``): at -O0 the Jacobian
@@ -96,30 +107,32 @@ def point_functions(tr, goals=None, *, hessian: str | None = None, only_hessian:
 COMPILED_BLOCKS = ("point_J", "point_H")
 
 
-def compiled_block(tr, fn: ca.Function) -> ca.Function:
-    """``fn``, compiled (from the on-disk cache) when the solver options ask
-    for it and it is one of :data:`COMPILED_BLOCKS`; the seconds spent
-    compiling go to ``tr.compile_log``."""
+def compiled_block(tr, name: str, build, recipe) -> ca.Function:
+    """The point block ``build()`` makes, named ``name``: compiled when the
+    solver options ask for it and it is one of :data:`COMPILED_BLOCKS` —
+    loaded from the on-disk cache under the key of ``recipe()`` (what the
+    block is derived from) without building it, or built and compiled into
+    it; the seconds spent compiling go to ``tr.compile_log``."""
     solver = tr.problem.options.solver
-    if not solver.compiled or fn.name() not in COMPILED_BLOCKS:
-        return fn
-    if fn.name() == "point_H" and solver.hessian == "limited-memory":
-        return fn                      # IPOPT never calls it
-    done = compile_function(fn)
-    tr.compile_log.append({"function": fn.name(), "library": done.path.name, "compile_s": done.compile_s})
+    if not solver.compiled or name not in COMPILED_BLOCKS:
+        return build()
+    if name == "point_H" and solver.hessian == "limited-memory":
+        return build()                 # IPOPT never calls it
+    done = compile_derived(name, b"\0".join((name.encode(), *recipe())), build)
+    tr.compile_log.append({"function": name, "library": done.path.name, "compile_s": done.compile_s})
     return done.function
 
 
 def map_points(tr, fn: ca.Function) -> ca.Function:
     """Map a point function over the points, on the worker threads (the
     expensive derivative blocks are independent per point)."""
-    return _mapped(compiled_block(tr, fn), tr.N)
+    return _mapped(fn, tr.N)
 
 
 def buffered_points(tr, fn: ca.Function) -> BufferedMap:
     """A point function over the points as a callable of NumPy arrays
     (:class:`~ocp.numerics.buffered.BufferedMap`), on the worker threads."""
-    return BufferedMap(compiled_block(tr, fn), tr.N, _mapped)
+    return BufferedMap(fn, tr.N, _mapped)
 
 
 def _mapped(fn: ca.Function, n: int) -> ca.Function:

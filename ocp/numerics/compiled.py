@@ -4,11 +4,19 @@ CasADi's virtual machine evaluates an SX function one instruction at a time;
 the same function as C, compiled, runs several times faster — for the
 constraint Jacobian of one point of the default model 3 × faster at -O0
 (measured in docs/compiled.md).  Compiling costs seconds to minutes, so the
-library is written once per distinct function: the key is the SHA-256 of
-the generated C code together with the compiler's identity, its flags and
-CasADi's version, so a changed model, motion fit, option or CasADi gives a
-new entry and an unchanged one is loaded, by later runs and by every
-repetition of a series alike.
+library is written once per distinct function, under a key that also holds
+the compiler's identity, its flags and CasADi's version:
+
+* :func:`compile_function` keys a function by its generated C code;
+* :func:`compile_derived` keys a function by what determines it (a derivative
+  block: the function it is derived from, serialized, and how), so a later
+  run loads the library without building the block at all — building the
+  default model's Jacobian block symbolically and generating its C code cost
+  more than the compiled block saves a single solve.
+
+A changed model, motion fit, option or CasADi gives a new entry and an
+unchanged one is loaded, by later runs and by every repetition of a series
+alike.
 
 The cache lives in ``$OCP_CACHE_DIR`` when set, else
 ``$XDG_CACHE_HOME/ocp/compiled`` (``~/.cache/ocp/compiled``).  Entries are
@@ -27,6 +35,7 @@ import time
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
+from typing import Callable
 
 import casadi as ca
 
@@ -78,9 +87,9 @@ def _source(fn: ca.Function, workdir: Path) -> Path:
     return workdir / f"{fn.name()}.c"
 
 
-def key_of(code: bytes, cc_version: str) -> str:
+def key_of(content: bytes, cc_version: str) -> str:
     h = hashlib.sha256()
-    for part in (code, cc_version.encode(), " ".join(FLAGS).encode(), ca.__version__.encode()):
+    for part in (content, cc_version.encode(), " ".join(FLAGS).encode(), ca.__version__.encode()):
         h.update(part)
         h.update(b"\0")
     return h.hexdigest()
@@ -88,42 +97,67 @@ def key_of(code: bytes, cc_version: str) -> str:
 
 def compile_function(fn: ca.Function) -> Compiled:
     """``fn`` as a compiled CasADi Function with the same inputs and outputs,
-    from the cache or compiled into it.  A compiler that fails is an error
-    naming the function and the compiler's first line of complaint."""
+    from the cache or compiled into it, keyed by its C code.  A compiler that
+    fails is an error naming the function and the compiler's first line of
+    complaint."""
+    def key(folder: Path, cc_version: str) -> tuple[Path, Path | None]:
+        src = _source(fn, Path(tempfile.mkdtemp(prefix=".ocp-cc-", dir=folder)))
+        return folder / f"{fn.name()}-{key_of(src.read_bytes(), cc_version)[:24]}.so", src
+    return _cached(fn.name(), key, lambda: fn)
+
+
+def compile_derived(name: str, determined_by: bytes, build: Callable[[], ca.Function]) -> Compiled:
+    """The function ``build()`` makes (named ``name``), compiled, from the
+    cache under a key of ``determined_by`` — everything its content depends
+    on — or built, compiled and stored there; a hit never calls ``build``."""
+    def key(folder: Path, cc_version: str) -> tuple[Path, Path | None]:
+        return folder / f"{name}-d{key_of(determined_by, cc_version)[:24]}.so", None
+    return _cached(name, key, build)
+
+
+def _cached(name: str, key, build) -> Compiled:
     cc, version = compiler()
     folder = cache_dir()
     try:
         folder.mkdir(parents=True, exist_ok=True)
-        return _compile_into(fn, folder, cc, version)
+        return _compile_into(name, key, build, folder, cc, version)
     except OSError as exc:
         raise OcpError(f"cannot write the compiled-function cache ({exc.strerror or exc}); set "
                        "OCP_CACHE_DIR to a writable folder, or solver.compiled: false", source=folder) from None
 
 
-def _compile_into(fn: ca.Function, folder: Path, cc: str, version: str) -> Compiled:
-    with tempfile.TemporaryDirectory(prefix=".ocp-cc-", dir=folder) as tmp:
-        src = _source(fn, Path(tmp))
-        key = key_of(src.read_bytes(), version)
-        lib = folder / f"{fn.name()}-{key[:24]}.so"
-        seconds = 0.0
+def _compile_into(name: str, key, build, folder: Path, cc: str, version: str) -> Compiled:
+    lib, src = key(folder, version)
+    tmp = src.parent if src is not None else None
+    seconds = 0.0
+    try:
         if not lib.exists():
-            part = Path(tmp) / lib.name
+            fn = build()
+            if fn.name() != name:
+                raise ValueError(f"built {fn.name()!r} for the cache entry {name!r}")
+            if src is None:
+                tmp = Path(tempfile.mkdtemp(prefix=".ocp-cc-", dir=folder))
+                src = _source(fn, tmp)
+            part = tmp / lib.name
             t0 = time.perf_counter()
             try:
                 done = subprocess.run([cc, *FLAGS, str(src), "-o", str(part), "-lm"], capture_output=True,
                                       text=True, check=False, timeout=COMPILE_TIMEOUT_S)
             except subprocess.TimeoutExpired:
-                raise OcpError(f"compiling {fn.name()} took over {COMPILE_TIMEOUT_S} s; set "
+                raise OcpError(f"compiling {name} took over {COMPILE_TIMEOUT_S} s; set "
                                "solver.compiled: false", source=cc) from None
             if done.returncode != 0:
                 first = next((ln for ln in done.stderr.splitlines() if ln.strip()), "no message")
-                raise OcpError(f"could not compile {fn.name()}: {first}", source=cc)
+                raise OcpError(f"could not compile {name}: {first}", source=cc)
             seconds = time.perf_counter() - t0
             os.replace(part, lib)
+    finally:
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
     try:
-        return Compiled(ca.external(fn.name(), str(lib)), lib, seconds)
+        return Compiled(ca.external(name, str(lib)), lib, seconds)
     except RuntimeError:
         if seconds:
-            raise OcpError(f"the compiled {fn.name()} does not load", source=lib) from None
+            raise OcpError(f"the compiled {name} does not load", source=lib) from None
         lib.unlink(missing_ok=True)      # a damaged entry: compile it again
-        return _compile_into(fn, folder, cc, version)
+        return _compile_into(name, key, build, folder, cc, version)

@@ -9,6 +9,7 @@ import shutil
 import numpy as np
 import pytest
 
+from ocp.convert import assembly
 from ocp.convert.ipopt import IpoptSolver, WarmStart
 from ocp.convert.options import ConversionOptions, SolverOptions, TranscriptionOptions
 from ocp.convert.solve import solve_problem
@@ -64,12 +65,17 @@ def test_jit_compiled_functions_give_the_same_solution(exact):
 def test_compiled_blocks_give_the_same_derivatives_and_solution(exact, tmp_path, monkeypatch):
     """solver.compiled: the Jacobian and Hessian blocks from the on-disk
     cache give IPOPT the derivatives the virtual machine gives, so it lands
-    on the same solution; a second build loads them instead of compiling."""
+    on the same solution; a second build loads them instead of compiling,
+    and without building them (keyed by what they are derived from)."""
     monkeypatch.setenv("OCP_CACHE_DIR", str(tmp_path))
+    built = []
+    real = assembly.compile_derived
+    monkeypatch.setattr(assembly, "compile_derived", lambda name, key, build: real(
+        name, key, lambda: built.append(name) or build()))
     plain = BSplineCollocation(_hold(SolverOptions(hessian="exact")))
     fast = BSplineCollocation(_hold(SolverOptions(hessian="exact", compiled=True)))
     d0, d1 = plain.nlp["derivatives"], fast.nlp["derivatives"]
-    assert [c["function"] for c in fast.compile_log] == ["point_J", "point_H"]
+    assert [c["function"] for c in fast.compile_log] == ["point_J", "point_H"] == built
     assert all(c["compile_s"] > 0 for c in fast.compile_log)
     rng = np.random.default_rng(3)
     x = plain.initial_guess() + 0.01 * rng.standard_normal(plain.layout.n)
@@ -79,7 +85,9 @@ def test_compiled_blocks_give_the_same_derivatives_and_solution(exact, tmp_path,
                  (d0["hess_lag"](x, p, 0.7, lam), d1["hess_lag"](x, p, 0.7, lam))]:
         a, b = np.asarray(a.full()), np.asarray(b.full())
         np.testing.assert_allclose(b, a, rtol=1e-12, atol=1e-12 * np.max(np.abs(a)))
+    built.clear()
     sol, _ = solve_problem(_hold(SolverOptions(hessian="exact", compiled=True)))
+    assert built == []                                                  # nor built
     assert sol.converged, sol.status
     assert all(c["compile_s"] == 0 for c in sol.stats["compiled"])     # from the cache
     np.testing.assert_allclose(_settled_deg(sol), _settled_deg(exact), atol=1e-3)

@@ -105,3 +105,26 @@ def test_a_damaged_entry_is_compiled_again(cache):
     assert not again.cached and again.path == path
     np.testing.assert_allclose(np.asarray(again.function([0.5, 2.0, 0.0])[0]).ravel()[0], np.sin(0.5) * 4.0,
                                rtol=1e-14)
+
+
+def test_a_derived_function_is_keyed_by_what_determines_it_and_a_hit_builds_nothing(cache):
+    """compile_derived: the first call builds and compiles; the same key
+    loads the library without calling the builder; another key is another
+    entry."""
+    built = []
+
+    def build(k=2.0):
+        built.append(k)
+        return _fn(k)
+    first = compiled.compile_derived("block", b"k=2", build)
+    assert built == [2.0] and not first.cached and first.path.parent == cache
+    again = compiled.compile_derived("block", b"k=2", lambda: pytest.fail("built on a cache hit"))
+    assert again.cached and again.path == first.path
+    other = compiled.compile_derived("block", b"k=3", lambda: build(3.0))
+    assert built == [2.0, 3.0] and other.path != first.path
+    assert sorted(p.name for p in cache.iterdir()) == sorted([first.path.name, other.path.name])
+    x = [0.5, 2.0, 0.0]
+    for a, b in zip(_fn(3.0)(x), other.function(x)):
+        np.testing.assert_allclose(np.asarray(b), np.asarray(a), rtol=1e-14, atol=1e-15)
+    with pytest.raises(ValueError, match="built 'block' for the cache entry 'other'"):
+        compiled.compile_derived("other", b"k=2", build)

@@ -17,6 +17,7 @@ states' end values) are differentiated directly.
 from __future__ import annotations
 
 import inspect
+import marshal
 import os
 
 import casadi as ca
@@ -89,14 +90,22 @@ def point_functions(tr, goals=None, *, hessian: str | None = None, only_hessian:
         # A compiled block's key: what it is derived from — F (g and φ), the
         # part of y differentiated, the rows whose curvature is kept — and how.
         kept = np.asarray(keep, float) if hessian == "gauss-newton" else np.zeros(0)
-        return (F.serialize().encode(), idx.astype(np.int64).tobytes(), kept.tobytes(),
-                inspect.getsource(point_functions).encode())
+        return (F.serialize().encode(), idx.astype(np.int64).tobytes(), kept.tobytes(), _recipe_text())
     if only_hessian:
         return {"H": compiled_block(tr, h_name, point_H, recipe), "n_g": g.numel()}
     J = compiled_block(tr, "point_J", lambda: ca.Function("point_J", [y, pp], [to_y(ca.jacobian(g, yd))]),
                        recipe)
     return {"F": F, "J": J, "H": compiled_block(tr, h_name, point_H, recipe), "n_g": g.numel(),
             "grad": ca.Function("point_grad", [y, pp], [to_y(ca.gradient(phi, yd).T).T])}
+
+
+def _recipe_text() -> bytes:
+    """How :func:`point_functions` derives its blocks: its source, or its
+    bytecode where the source is not installed."""
+    try:
+        return inspect.getsource(point_functions).encode()
+    except (OSError, TypeError):
+        return marshal.dumps(point_functions.__code__)
 
 
 # The blocks worth compiling (``solver.compiled``): at -O0 the Jacobian

@@ -38,6 +38,12 @@ STAMP = "baseline.json"          # what the baseline was made from (its key)
 CONTACTS = "contacts.yaml"
 
 
+def is_baseline_folder(name: str) -> bool:
+    """Is ``name`` a sweep's baseline folder ("baseline", or "baseline-<key>"
+    when its runs need several)?"""
+    return name == FOLDER or name.startswith(f"{FOLDER}-")
+
+
 @dataclass(frozen=True)
 class Baseline:
     folder: Path

@@ -383,9 +383,17 @@ def run_scenario(loaded: Loaded, out: Path | None = None, *, resume: bool = Fals
         plans.append((point, model, target, hashes, _plan(loaded, point, target, hashes,
                                                           resume=resume, force=force)))
     if sweep:
+        labels = [p.label for p in loaded.points]
+        # Runs of values since taken out of the sweep are kept (nothing a run
+        # wrote is deleted) and said to be no part of it.
+        earlier = sorted(p.name for p in out.iterdir() if p.is_dir() and p.name not in labels
+                         and not bl.is_baseline_folder(p.name) and _ours(p)) if out.is_dir() else []
+        if earlier:
+            progress(f"{out}: kept {len(earlier)} run folder(s) of values no longer in the sweep, "
+                     f"not among its runs: {', '.join(earlier)}")
         out.mkdir(parents=True, exist_ok=True)
-        text = json.dumps({"scenario": str(loaded.path), "sweep": loaded.sweep,
-                           "runs": [p.label for p in loaded.points]}, indent=1, default=str)
+        text = json.dumps({"scenario": str(loaded.path), "sweep": loaded.sweep, "runs": labels,
+                           "not_in_this_sweep": earlier}, indent=1, default=str)
         if not (out / "sweep.json").is_file() or (out / "sweep.json").read_text() != text:
             atomic_write_text(out / "sweep.json", text)
     outcomes = []

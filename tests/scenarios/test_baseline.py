@@ -65,6 +65,8 @@ def test_a_sweep_converts_its_baseline_once_and_every_run_starts_from_it(tmp_pat
     assert rc == 0, stderr
     assert "has the same inputs: kept" in stderr and "the baseline:" not in stderr
     assert _snapshot(base) == before
+    assert json.loads((out / "sweep.json").read_text())["not_in_this_sweep"] == []   # the baseline is ours
+    assert "no longer in the sweep" not in stderr
 
 
 def test_a_single_run_keeps_its_baseline_in_its_folder(tmp_path, capsys):

@@ -171,6 +171,15 @@ def test_resume_after_a_comment_or_a_longer_sweep(swept, tmp_path, capsys):
     after = _snapshot(copy / "results")
     assert all(after[k] == v for k, v in before.items() if k.parts[0] in ("muscles=1", "muscles=2"))
     assert (copy / "results" / "muscles=3" / "metrics.json").is_file()
+    # the value taken out again: its run is kept, and said to be no part of the sweep
+    scen.write_text(scen.read_text().replace("    - [{select: lifter, scale: 0.75}]\n", ""))
+    rc, stdout, stderr = _run(capsys, "run", scen, "--out", copy / "results", "--resume")
+    assert rc == 0, stderr
+    assert "kept 1 run folder(s) of values no longer in the sweep, not among its runs: muscles=3" in stderr
+    sweep = json.loads((copy / "results" / "sweep.json").read_text())
+    assert sweep["runs"] == ["muscles=1", "muscles=2"] and sweep["not_in_this_sweep"] == ["muscles=3"]
+    assert _snapshot(copy / "results" / "muscles=3") == {k.relative_to("muscles=3"): v for k, v in
+                                                        after.items() if k.parts[0] == "muscles=3"}
 
 
 def test_resume_with_changed_inputs_is_refused(swept, tmp_path, capsys):

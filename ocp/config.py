@@ -94,6 +94,9 @@ def _construct_mapping(loader, node, deep=False):
     lines = {}
     for key_node, value_node in node.value:
         key = loader.construct_object(key_node, deep=deep)
+        if not isinstance(key, (str, int, float, bool)) and key is not None:
+            raise ScenarioError(f"a key must be a name, got a {'list' if isinstance(key, list) else 'mapping'} "
+                                "(a YAML complex key, '? ...')", where=f"line {key_node.start_mark.line + 1}")
         if key in mapping:
             raise ScenarioError(f"duplicate key '{key}'", where=f"line {key_node.start_mark.line + 1}")
         mapping[key] = loader.construct_object(value_node, deep=deep)
@@ -136,7 +139,26 @@ def load_yaml(path: str | Path) -> Any:
         if "\\t" in problem or "\t" in problem:
             problem = "a tab character; YAML indents with spaces only"
         raise ScenarioError(f"malformed YAML: {problem}", source=path, where=where) from None
+    if _cyclic(data):
+        raise ScenarioError("a YAML alias contains itself (an anchor used inside its own value, "
+                            "'&a [*a]'): expected a tree of mappings, lists and values", source=path)
     return {} if data is None else data
+
+
+def _cyclic(data) -> bool:
+    """Does the loaded tree contain itself (a recursive YAML anchor)?"""
+    open_ = set()
+
+    def walk(node) -> bool:
+        if not isinstance(node, (dict, list)):
+            return False
+        if id(node) in open_:
+            return True
+        open_.add(id(node))
+        found = any(walk(v) for v in (node.values() if isinstance(node, dict) else node))
+        open_.discard(id(node))
+        return found
+    return walk(data)
 
 
 def shown(value) -> str:

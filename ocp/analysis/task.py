@@ -181,16 +181,29 @@ def gait_block(model: Model, sol) -> dict:
         strikes[s] = prints
     if not any(_is_step(strikes[s]) for s in SIDES):
         return none            # no foot comes down somewhere new: not gait
+    forward = _progression(strikes)
     steps = {}
     for s in SIDES:
         other = "l" if s == "r" else "r"
         lengths = []
-        for k, x, _ in strikes[s]:
-            before = [xo for ko, xo, _ in strikes[other] if ko < k]
+        for k, x, z in strikes[s]:
+            before = [(xo, zo) for ko, xo, zo in strikes[other] if ko < k]
             if k > 0 and before:
-                lengths.append(abs(x - before[-1]))
+                lengths.append(abs(float(np.dot((x - before[-1][0], z - before[-1][1]), forward))))
         steps[s] = float(np.mean(lengths)) if lengths else None
     return {"stance_time_s": stance, "step_length_m": steps}
+
+
+def _progression(strikes: dict) -> np.ndarray:
+    """The horizontal direction of travel (x, z): from the first footprint
+    to the last, both sides together; +x when they do not travel (a gait
+    on the spot)."""
+    prints = sorted(p for side in strikes.values() for p in side)
+    if len(prints) >= 2:
+        d = np.array([prints[-1][1] - prints[0][1], prints[-1][2] - prints[0][2]])
+        if np.linalg.norm(d) >= STEP_MIN_M:
+            return d / np.linalg.norm(d)
+    return np.array([1.0, 0.0])
 
 
 def task_metrics(model: Model, sol, *, effector: str | None = None, trunk: str = "torso") -> dict:

@@ -41,6 +41,23 @@ def _nonnegative(value, what: str) -> float:
     return v
 
 
+# Beyond these a change describes no body the physics is meant for, and
+# the solver's numbers overflow (a new user's 1e300 kg mass "converged").
+MAX_SIZE_FACTOR = 10.0            # segment or body size, × (the giant is 1.5)
+MAX_ADDED_MASS_KG = 1000.0
+MAX_GRAVITY_M_S2 = 100.0          # about 10 g
+MAX_STIFFNESS_N_M = 1.0e7
+MAX_DAMPING_N_S_M = 1.0e5
+MAX_FORCE_N = 1.0e5
+
+
+def _at_most(value: float, limit: float, what: str, unit: str, *, vector: bool = False) -> float:
+    if abs(value) > limit:
+        size = " in size" if vector else ""
+        raise ValueError(f"{what} must be at most {limit:g} {unit}{size}, got {value:g}")
+    return value
+
+
 def _vec3(value, what: str) -> Vec3:
     if not isinstance(value, (tuple, list)) or len(value) != 3:
         raise ValueError(f"{what} must be three numbers, got {value!r}")
@@ -114,8 +131,8 @@ class SegmentSize:
     def __post_init__(self):
         if not isinstance(self.body, str) or not self.body:
             raise ValueError(f"body must name a body of the model, got {self.body!r}")
-        _set(self, "length", _positive(self.length, "length"))
-        _set(self, "width", _positive(self.width, "width"))
+        _set(self, "length", _at_most(_positive(self.length, "length"), MAX_SIZE_FACTOR, "length", "×"))
+        _set(self, "width", _at_most(_positive(self.width, "width"), MAX_SIZE_FACTOR, "width", "×"))
         if self.axis not in (None, "x", "y", "z"):
             raise ValueError(f"axis must be 'x', 'y' or 'z', got {self.axis!r}")
 
@@ -128,7 +145,7 @@ class SizeChange:
     segments: tuple[SegmentSize, ...] = ()
 
     def __post_init__(self):
-        _set(self, "uniform", _positive(self.uniform, "uniform"))
+        _set(self, "uniform", _at_most(_positive(self.uniform, "uniform"), MAX_SIZE_FACTOR, "uniform", "×"))
         _set(self, "segments", tuple(self.segments))
         names = [s.body for s in self.segments]
         dupes = sorted({n for n in names if names.count(n) > 1})
@@ -170,7 +187,7 @@ class AddedMass:
     def __post_init__(self):
         if not isinstance(self.body, str) or not self.body:
             raise ValueError(f"body must name a body of the model, got {self.body!r}")
-        _set(self, "mass", _positive(self.mass, "mass"))
+        _set(self, "mass", _at_most(_positive(self.mass, "mass"), MAX_ADDED_MASS_KG, "mass", "kg"))
         _set(self, "point", _vec3(self.point, "point"))
 
 
@@ -188,12 +205,14 @@ class GravityChange:
 
     def __post_init__(self):
         if self.magnitude is not None:
-            _set(self, "magnitude", _nonnegative(self.magnitude, "magnitude"))
+            _set(self, "magnitude", _at_most(_nonnegative(self.magnitude, "magnitude"), MAX_GRAVITY_M_S2,
+                                             "magnitude", "m/s²"))
         _set(self, "slope_deg", _finite(self.slope_deg, "slope_deg"))
         if not -90.0 < self.slope_deg < 90.0:
             raise ValueError(f"slope_deg must lie between -90 and 90, got {self.slope_deg:g}")
         if self.vector is not None:
             _set(self, "vector", _vec3(self.vector, "vector"))
+            _at_most(math.hypot(*self.vector), MAX_GRAVITY_M_S2, "vector", "m/s²", vector=True)
             if self.magnitude is not None or self.slope_deg != 0.0:
                 raise ValueError("vector gives the whole gravity: leave magnitude and "
                                  "slope_deg out")
@@ -219,11 +238,13 @@ class SpringSpec:
                 raise ValueError(f"{name} must name a body of the model or 'ground', got {v!r}")
         if self.body == self.other:
             raise ValueError(f"a spring needs two different bodies, got {self.body!r} twice")
-        _set(self, "stiffness", _nonnegative(self.stiffness, "stiffness"))
+        _set(self, "stiffness", _at_most(_nonnegative(self.stiffness, "stiffness"), MAX_STIFFNESS_N_M,
+                                         "stiffness", "N/m"))
         _set(self, "point", _vec3(self.point, "point"))
         _set(self, "other_point", _vec3(self.other_point, "other_point"))
         _set(self, "rest_length", _nonnegative(self.rest_length, "rest_length"))
-        _set(self, "damping", _nonnegative(self.damping, "damping"))
+        _set(self, "damping", _at_most(_nonnegative(self.damping, "damping"), MAX_DAMPING_N_S_M,
+                                       "damping", "N·s/m"))
 
 
 @dataclass(frozen=True)
@@ -235,6 +256,7 @@ class SineForce:
 
     def __post_init__(self):
         _set(self, "amplitude", _vec3(self.amplitude, "amplitude"))
+        _at_most(math.hypot(*self.amplitude), MAX_FORCE_N, "amplitude", "N", vector=True)
         _set(self, "frequency_hz", _nonnegative(self.frequency_hz, "frequency_hz"))
         _set(self, "phase_deg", _finite(self.phase_deg, "phase_deg"))
 
@@ -262,12 +284,15 @@ class ExternalForceSpec:
             raise ValueError(f"body must name a body of the model, got {self.body!r}")
         _set(self, "point", _vec3(self.point, "point"))
         _set(self, "force", _vec3(self.force, "force"))
+        _at_most(math.hypot(*self.force), MAX_FORCE_N, "force", "N", vector=True)
         _set(self, "torque", _vec3(self.torque, "torque"))
+        _at_most(math.hypot(*self.torque), MAX_FORCE_N, "torque", "N·m", vector=True)
         rows = []
         for i, row in enumerate(self.samples):
             if not isinstance(row, (tuple, list)) or len(row) != 4:
                 raise ValueError(f"samples[{i}] must be [t, fx, fy, fz], got {row!r}")
             rows.append(tuple(_finite(v, f"samples[{i}]") for v in row))
+            _at_most(math.hypot(*rows[-1][1:]), MAX_FORCE_N, f"samples[{i}]", "N", vector=True)
         if any(b[0] <= a[0] for a, b in zip(rows, rows[1:])):
             raise ValueError("samples must have increasing times")
         _set(self, "samples", tuple(rows))

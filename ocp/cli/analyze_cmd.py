@@ -6,6 +6,7 @@ from pathlib import Path
 
 from ..errors import OcpError
 from . import numbers
+from .fitted_model import AS_GIVEN_HELP, model_source
 
 
 def register(subparsers) -> None:
@@ -36,6 +37,7 @@ def register(subparsers) -> None:
                         "zmp.sto (default); none: no ZMP")
     p.add_argument("--t0", type=numbers.seconds, metavar="S", help="first time of the window")
     p.add_argument("--t1", type=numbers.seconds, metavar="S", help="last time of the window")
+    p.add_argument("--as-given", action="store_true", help=AS_GIVEN_HELP)
     p.add_argument("-o", "--out", required=True, metavar="DIR", help="result folder")
     p.add_argument("--overwrite", action="store_true", help="replace an existing analysis in DIR")
     p.set_defaults(func=_analyze)
@@ -80,7 +82,8 @@ def _analyze(args) -> int:
     # Checked (a read-only or full disk, a user's folder) and locked before the
     # work; written all or nothing.
     with analysis_folder(args.out, overwrite=args.overwrite) as folder:
-        model = load_model(args.model)
+        model = load_model(model_source(args.model, args.motion, as_given=args.as_given,
+                                        doing="analysing"))
         table = _coordinates(args.motion)
         if args.setup and setup.time_range is not None:
             # OpenSim's rule: the setup's time range is cut to the motion's.

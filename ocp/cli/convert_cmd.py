@@ -8,12 +8,11 @@ from pathlib import Path
 from ..convert.options import ConversionOptions, load_options
 from ..convert.solve import INVERSE_OPTIONS
 from ..model.store import load_model
-from ..motion.fitted_body import recorded_body
 from ..motion.source import MotionSpec, is_builtin
-from ..motion.sto import read_sto
 from ..study.jobs import ConvertJob, InverseJob
 from ..study.run import run
 from . import json_out, numbers
+from .fitted_model import AS_GIVEN_HELP, model_source
 
 
 def _options(path, defaults=None) -> ConversionOptions:
@@ -23,26 +22,11 @@ def _options(path, defaults=None) -> ConversionOptions:
     return load_options(path, defaults=defaults)
 
 
-def _model_source(args) -> str:
-    """The model to convert on: the body fitted at import when the motion
-    records one and ``args.model`` is what the import started from
-    (:mod:`ocp.motion.fitted_body`), unless ``--as-given``."""
-    path = Path(args.motion)
-    if args.as_given or path.suffix.lower() not in (".mot", ".sto") or not path.is_file():
-        return args.model
-    body = recorded_body(read_sto(path).metadata, path, args.model)
-    if body is None:
-        return args.model
-    print(f"ocp: {path}: converting on the body fitted at import, {body} (--as-given uses "
-          f"'{args.model}' as it is)", file=sys.stderr)
-    return str(body)
-
-
 def _convert(args) -> int:
     options = _options(args.options)
     if args.airborne:
         options = replace(options, contact=replace(options.contact, airborne=True))
-    source = _model_source(args)
+    source = model_source(args.model, args.motion, as_given=args.as_given, doing="converting")
     job = ConvertJob(load_model(source), MotionSpec(args.motion, args.t0, args.t1, args.contacts,
                                                     fill_missing=args.fill_missing),
                      options=options, model_source=source)
@@ -62,11 +46,14 @@ def _notes(notes) -> None:
 
 
 def _inverse(args) -> int:
-    job = InverseJob(load_model(args.model, function_based_paths=args.function_based_paths),
+    # Function-based paths are fitted to the model they came with, not to a sized body.
+    source = args.model if args.function_based_paths else model_source(
+        args.model, args.motion, as_given=args.as_given, doing="checking")
+    job = InverseJob(load_model(source, function_based_paths=args.function_based_paths),
                      MotionSpec(args.motion, args.t0, args.t1, args.contacts, fill_missing=args.fill_missing),
                      # Settings an options file leaves out keep ocp inverse's own defaults.
                      options=_options(args.options, defaults=INVERSE_OPTIONS),
-                     external_loads=args.external_loads, points=args.points, model_source=args.model,
+                     external_loads=args.external_loads, points=args.points, model_source=source,
                      lowpass_hz=args.lowpass)
     record = run(job, args.out, overwrite=args.overwrite)
     # Said where it is read: a motion checked without any ground (no loads,
@@ -94,9 +81,7 @@ def register(sub) -> None:
     p.add_argument("--overwrite", action="store_true", help="replace an existing result in --out")
     p.add_argument("--contacts", help="contact phases (YAML/JSON: the contact_phases list of 'ocp motion info --model --json', "
                         "times in s) instead of detecting them")
-    p.add_argument("--as-given", action="store_true",
-                   help="use MODEL as it is, not the body the motion's import fitted (recorded in "
-                        "its header)")
+    p.add_argument("--as-given", action="store_true", help=AS_GIVEN_HELP)
     p.add_argument("--fill-missing", action="store_true",
                    help="hold coordinates the motion lacks at their default values")
     p.add_argument("--airborne", action="store_true",
@@ -125,6 +110,8 @@ def register(sub) -> None:
                         "Static Optimization do with a cut-off (default: as captured)")
     q.add_argument("--contacts", help="contact phases (YAML/JSON, times in s; see 'ocp convert "
                                       "--contacts'): the ground acts at their points")
+    q.add_argument("--as-given", action="store_true", help=AS_GIVEN_HELP + " (always with "
+                   "--function-based-paths, which are fitted to MODEL)")
     q.add_argument("-o", "--out", required=True, help="result folder")
     q.add_argument("--overwrite", action="store_true", help="replace an existing result in --out")
     q.set_defaults(func=_inverse)

@@ -62,11 +62,13 @@ def register(actions) -> None:
     p.set_defaults(func=_import)
 
 
-def _check_output(path: Path, overwrite: bool) -> None:
+def _check_output(path: Path, overwrite: bool, option: str = "-o") -> None:
+    from ..io.run_folder import check_writable  # start-up
     if path.exists() and not overwrite:
         raise OcpError("already exists; pass --overwrite to replace it", source=path)
     if path.exists() and path.is_dir():
         raise OcpError("is a directory; give a file name", source=path)
+    check_writable(path, option=option)          # before the fit, not when writing its result
 
 
 def _import(args: argparse.Namespace) -> int:
@@ -88,7 +90,7 @@ def _import(args: argparse.Namespace) -> int:
     if model_out is None and sizing:
         model_out = body_beside(out)
     if model_out is not None:
-        _check_output(model_out, args.overwrite)
+        _check_output(model_out, args.overwrite, "--model-out")
         refuse_inputs(model_out, inputs)
         if model_out.suffix.lower() != ".json":
             raise OcpError("the sized model is written in ocp's native format: give a .json "

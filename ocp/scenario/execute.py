@@ -39,6 +39,7 @@ from ..study.record import MARKER, motion_table
 from ..study.run import run_in
 from . import baseline as bl
 from .cluster import dask_available, run_on_dask
+from .folders import check_sweep_folder, check_writable, is_finished, is_ours, replaceable
 from .load import Loaded, Point
 from .progress import Progress, eta_text
 from .to_job import check, model_path, to_job
@@ -83,27 +84,6 @@ def default_out(loaded: Loaded, *, resume: bool) -> Path:
     return base / _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
 
 
-def check_writable(out: Path) -> None:
-    """The nearest existing folder above ``out`` must be a writable folder."""
-    probe = out
-    while not probe.exists():
-        if probe.parent == probe:
-            break
-        probe = probe.parent
-    if probe.exists() and not probe.is_dir():
-        raise OcpError(f"cannot write results here: {probe} is a file, not a folder", source=out)
-    if probe.is_dir() and not os.access(probe, os.W_OK | os.X_OK):
-        raise OcpError(f"cannot write results here: the folder {probe} is not writable", source=out)
-
-
-def _finished(folder: Path) -> bool:
-    return (folder / MARKER).is_file()
-
-
-def _ours(folder: Path) -> bool:
-    return (folder / MANIFEST).is_file()
-
-
 def _plan(loaded: Loaded, point: Point, target: Path, hashes: dict, *, resume: bool, force: bool) -> str:
     """"run" or "skip" for ``target``, or a one-line refusal."""
     if target.exists() and not target.is_dir():
@@ -111,7 +91,7 @@ def _plan(loaded: Loaded, point: Point, target: Path, hashes: dict, *, resume: b
     _check_interrupted(loaded, target, hashes, resume=resume, force=force)
     if not target.exists() or not any(target.iterdir()):
         return "run"
-    if _finished(target):
+    if is_finished(target):
         man = read_manifest(target) or {}
         if resume:
             changed = _changed(man, hashes, _settings(loaded))
@@ -120,15 +100,15 @@ def _plan(loaded: Loaded, point: Point, target: Path, hashes: dict, *, resume: b
                                     "(its SHA-256 differs from manifest.json); use --force to run "
                                     "it again or choose another --out", source=loaded.path)
             return "skip"
-        if force and _ours(target):
-            return "run"
+        if force and is_ours(target):
+            return replaceable(target)
         if force:
             raise OcpError("holds files ocp did not write (no manifest.json); --force only "
                            "replaces ocp's own runs: choose another --out", source=target)
         raise OcpError("already holds a finished run; pass --resume to keep it, --force to "
                        "replace it, or choose another --out", source=target)
-    if _ours(target) and (resume or force):
-        return "run"
+    if is_ours(target) and (resume or force):
+        return replaceable(target)
     kind = next((KINDS[p.name] for p in sorted(target.iterdir()) if p.name in KINDS and p.name != MANIFEST), None)
     if kind:
         raise OcpError(f"holds {kind}, which `ocp run` does not replace; choose another --out", source=target)
@@ -293,7 +273,7 @@ def _one(loaded: Loaded, point: Point, model, target: Path, hashes: dict, progre
                 status = "not converged"
     except SolveError:
         status = "not converged"
-        if not (_finished(staging) or (staging / "series" / "series.json").is_file()):
+        if not (is_finished(staging) or (staging / "series" / "series.json").is_file()):
             raise
     stages["run_s"] = time.perf_counter() - t1
     if s.series:
@@ -311,7 +291,8 @@ def _one(loaded: Loaded, point: Point, model, target: Path, hashes: dict, progre
         if key in sol_stats:
             stages[name] = float(sol_stats[key])
     stages["total_s"] = time.perf_counter() - t0
-    manifest.update(finished=now(), status=status, solver_log=solver_logs(staging))
+    manifest.update(finished=now(), status=status, solver_log=solver_logs(staging),
+                    files=sorted({p.name for p in staging.iterdir()} | {"log.txt", MANIFEST}))
     atomic_write_text(staging / MANIFEST, json.dumps(manifest, indent=1))
     progress(f"[{point.title}] {status}: converged={metrics.get('converged')} "
              f"{metrics.get('iterations')} iterations, tau_ext RMS {_num(metrics.get('tau_ext_rms'))} N·m, "
@@ -369,9 +350,16 @@ def run_scenario(loaded: Loaded, out: Path | None = None, *, resume: bool = Fals
     if resume and force:
         raise OcpError("--resume and --force exclude each other")
     out = Path(out) if out is not None else default_out(loaded, resume=resume)
-    check_writable(out)
+    if out.is_symlink():
+        # Runs are committed by renaming folders: a link would be replaced by
+        # a folder, and the run it points to left behind.
+        raise OcpError(f"is a symbolic link (to {os.path.realpath(out)}); give the folder itself as --out",
+                       source=out)
     made = not out.exists()
     sweep = len(loaded.points) > 1 or bool(loaded.sweep)
+    check_writable(out, sweep=sweep)
+    if sweep:
+        check_sweep_folder(out)
     plans = []
     for point in loaded.points:
         model = check(loaded, point)
@@ -387,7 +375,7 @@ def run_scenario(loaded: Loaded, out: Path | None = None, *, resume: bool = Fals
         # Runs of values since taken out of the sweep are kept (nothing a run
         # wrote is deleted) and said to be no part of it.
         earlier = sorted(p.name for p in out.iterdir() if p.is_dir() and p.name not in labels
-                         and not bl.is_baseline_folder(p.name) and _ours(p)) if out.is_dir() else []
+                         and not bl.is_baseline_folder(p.name) and is_ours(p)) if out.is_dir() else []
         if earlier:
             progress(f"{out}: kept {len(earlier)} run folder(s) of values no longer in the sweep, "
                      f"not among its runs: {', '.join(earlier)}")
@@ -508,7 +496,7 @@ def _on_dask(loaded, plans, out, progress, argv, resume, scheduler, workers, bas
     try:
         results = run_on_dask(remote_one, tasks, scheduler=scheduler, workers=workers, on_done=done)
     except KeyboardInterrupt:
-        kept = sum(_finished(plan[2]) for plan in plans)
+        kept = sum(is_finished(plan[2]) for plan in plans)
         progress(f"[{loaded.name}] interrupted with {kept} of {len(plans)} runs finished (the others "
                  f"leave no result folder); 'ocp run {loaded.path} --out {out} --resume' keeps the "
                  "finished runs and does the rest")

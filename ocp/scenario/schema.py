@@ -111,6 +111,11 @@ class Outputs:
     figures: Literal["none", "plots", "strobe", "animation", "report", "all"] = "none"
 
 
+#: A scenario's name is a folder name under results/ (file systems allow 255
+#: bytes, and the staging folder ".NAME.partial" needs nine more).
+NAME_BYTES = 200
+
+
 @dataclass(frozen=True)
 class Scenario:
     """One scenario: the model (``default``, a name in models/, or a .json
@@ -134,6 +139,9 @@ class Scenario:
         if not self.name or any(c in self.name for c in "/\\\0") or self.name.startswith("."):
             raise ValueError(f"name must be a plain folder name (no '/', not starting with '.'), "
                              f"got {self.name!r}")
+        if len(self.name.encode()) > NAME_BYTES:
+            raise ValueError(f"name must be at most {NAME_BYTES} bytes (it names the result folder, "
+                             f"with the run's time stamp), got {len(self.name.encode())}")
         if self.motion.baseline and self.mode == "inverse":
             raise ValueError("motion.baseline is for mode: convert (the inverse mode holds the "
                              "captured motion as it is)")

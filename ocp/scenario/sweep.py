@@ -29,6 +29,21 @@ def _label_value(value, index: int) -> str:
     return str(index + 1)
 
 
+def _labels(key: str, values: list, source, where: str) -> list[str]:
+    """Each value's part of its runs' folder names: unique, since two runs
+    in one folder would overwrite each other.  The same value twice is a
+    mistake; values whose short forms meet (files of one name in two
+    folders, texts alike in their first 40 characters) are told apart by
+    their place in the list."""
+    for i, value in enumerate(values):
+        for j in range(i):
+            if values[j] == value:
+                raise ScenarioError(f"lists {value!r} twice (values {j + 1} and {i + 1}): the two "
+                                    "runs would be the same run in the same folder", source=source, where=where)
+    short = [_label_value(v, i) for i, v in enumerate(values)]
+    return [f"{t}-{i + 1}" if short.count(t) > 1 else t for i, t in enumerate(short)]
+
+
 def _set(tree: dict, dotted: str, value) -> None:
     node = tree
     parts = dotted.split(".")
@@ -62,6 +77,8 @@ def expand_sweep(data: dict, lines: dict, source):
         if not isinstance(sweep[key], list) or not sweep[key]:
             raise ScenarioError(f"expected a non-empty list of values, got {sweep[key]!r}",
                                 source=source, where=at)
+    labels = {key: _labels(key, sweep[key], source, f"sweep.{key} (line {lines.get(f'sweep.{key}')})")
+              for key in keys}
     for combo in itertools.product(*(list(enumerate(sweep[k])) for k in keys)):
         tree = copy.deepcopy(_Located(base, getattr(data, "lines", {})))
         point_lines = dict(lines)
@@ -73,5 +90,5 @@ def expand_sweep(data: dict, lines: dict, source):
                 del point_lines[k]
             if line is not None:
                 point_lines[key] = f"{line}, sweep.{key}[{i}]"
-            parts.append(f"{key.rsplit('.', 1)[-1]}={_label_value(value, i)}")
+            parts.append(f"{key.rsplit('.', 1)[-1]}={labels[key][i]}")
         yield ",".join(parts), tree, point_lines

@@ -27,6 +27,18 @@ def test_bandai_import_records_its_body_and_convert_reads_the_record(tmp_path, c
     # the Bandai rig's torso does not match the model's (× 0.60): reported, one line each
     assert any("torso" in w for w in summary["size_warnings"])
     assert len(cap.err.strip().splitlines()) == len(summary["size_warnings"])
+    # inverse and analyze take it too (a new user's check on the 75 kg default
+    # body needed 725 N of ground force where the fitted 45 kg body needs 433 N)
+    fitted_kg = summary["total_mass_kg"]
+    assert main(["inverse", "default", str(out), "--out", str(tmp_path / "inv")]) == 0
+    assert "checking on the body fitted at import" in capsys.readouterr().err
+    assert json.loads((tmp_path / "inv" / "problem.json").read_text())["model_source"] == str(body)
+    assert load_native(tmp_path / "inv" / "model.json").total_mass == fitted_kg
+    assert main(["analyze", "default", str(out), "-o", str(tmp_path / "an")]) == 0
+    assert "analysing on the body fitted at import" in capsys.readouterr().err
+    assert main(["inverse", "default", str(out), "--as-given", "--out", str(tmp_path / "inv2")]) == 0
+    assert "fitted at import" not in capsys.readouterr().err
+    assert load_native(tmp_path / "inv2" / "model.json").total_mass != fitted_kg
     body.unlink()
     res = tmp_path / "run"
     assert main(["convert", "default", str(out), "--out", str(res)]) == 2

@@ -51,6 +51,18 @@ CASES = [
      ["changes.masses[0].body (line 4)", "no body 'tail'"]),
     ("gravity-as-a-list", "motion: walk\nchanges:\n  gravity: [0, 9.81, 0]\n",
      ["changes.gravity (line 3)", "expected a mapping with the keys magnitude, slope_deg, vector, got [0, 9.81, 0]"]),
+    # Beyond any body the physics is for (a new user's 1e300 kg mass "converged" with overflows).
+    ("huge-mass", "motion: walk\nchanges:\n  masses:\n    - {body: torso, mass: 1e300}\n",
+     ["changes.masses[0].mass (line 4)", "must be at most 1000 kg, got 1e+300"]),
+    ("huge-gravity", "motion: walk\nchanges:\n  gravity: {vector: [0, 1e5, 0]}\n",
+     ["changes.gravity.vector (line 3)", "at most 100 m/s² in size"]),
+    ("huge-size", "motion: walk\nchanges:\n  size: {uniform: 1e308}\n",
+     ["changes.size.uniform (line 3)", "at most 10 ×"]),
+    ("huge-spring", "motion: walk\nchanges:\n  springs:\n    - {body: toes_r, stiffness: 1e300}\n",
+     ["changes.springs[0].stiffness (line 4)", "at most 1e+07 N/m"]),
+    ("complex-key", "motion: walk\n? [a, b]\n: 1\n", ["line 2", "a key must be a name, got a list"]),
+    ("recursive-anchor", "motion: &a [*a]\n", ["alias contains itself"]),
+    ("name-too-long", "name: " + "a" * 300 + "\nmotion: walk\n", ["name (line 1)", "at most 200 bytes"]),
     ("bad-preset", "motion: walk\nchanges: {preset: macko}\n",
      ["changes.preset (line 2)", "did you mean 'macho'"]),
     ("no-motion", "model: default\n", ["missing required key(s): motion"]),
@@ -142,7 +154,7 @@ def test_an_unwritable_output_folder(tmp_path, capsys):
     blocker.write_text("a user's file\n")
     rc, _, stderr = _run(capsys, "run", path, "--out", blocker / "kick")
     assert rc == 2 and stderr.count("\n") == 1
-    assert "cannot write results here" in stderr and str(blocker) in stderr
+    assert "is a file, not a folder" in stderr and str(blocker) in stderr
     assert blocker.read_text() == "a user's file\n"
 
 

@@ -162,6 +162,32 @@ sweep:
     assert loaded.points[0].title == "sw/preset=skinny,hessian=exact"
 
 
+def test_every_run_of_a_sweep_has_its_own_folder(tmp_path):
+    """Values whose short labels meet (two files named k.mot, texts alike in
+    their first 40 characters) are told apart by their place; the same value
+    twice is refused (a new user's two runs went into one folder, the first
+    lost)."""
+    for sub in ("a", "b"):
+        write(tmp_path, f"{sub}/k.mot", "")
+    long = "x" * 45
+    write(tmp_path, "k2.mot", "")
+    path = write(tmp_path, "sw.yaml", f"""\
+motion: {{file: a/k.mot}}
+sweep:
+  motion.file: [a/k.mot, b/k.mot, k2.mot]
+  description: ["{long}1", "{long}2"]
+""")
+    labels = [p.label for p in load_scenario(path).points]
+    assert len(set(labels)) == len(labels) == 6
+    assert labels[:2] == [f"file=k.mot-1,description={'x' * 40}-1", f"file=k.mot-1,description={'x' * 40}-2"]
+    assert labels[4].startswith("file=k2.mot,")
+    path = write(tmp_path, "twice.yaml", "motion: walk\nsweep:\n  changes.preset: [limp, slope, limp]\n")
+    with pytest.raises(ScenarioError) as exc:
+        load_scenario(path)
+    assert exc.value.line().count("\n") == 0
+    assert "sweep.changes.preset (line 3): lists 'limp' twice (values 1 and 3)" in exc.value.line()
+
+
 def test_a_bad_sweep_value_names_the_sweep_entry(tmp_path):
     path = write(tmp_path, "sw.yaml", "motion: walk\nsweep:\n  changes.preset: [limp, lame]\n")
     with pytest.raises(ScenarioError) as exc:

@@ -1,0 +1,74 @@
+"""Which folders a scenario's runs may be written into, and replaced.
+
+A run goes to a new or empty folder, or replaces ocp's own run there
+(``--force``, or ``--resume`` of one left unfinished) — never a folder of the
+user's, nor files the user has put into a run's folder; a sweep likewise
+writes only into its own folder (the one whose ``sweep.json`` ocp wrote).
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from ..errors import OcpError
+from ..io import run_folder
+from ..study.manifest import MANIFEST, read_manifest
+from ..study.record import MARKER
+
+
+def check_writable(out: Path, *, sweep: bool) -> None:
+    """The folder a run is staged in and renamed into place (``out``'s
+    parent), and a sweep's own folder, must take files (probed, with room)."""
+    run_folder.check_writable(out)
+    if sweep:
+        run_folder.check_writable(out / "run")
+
+
+def check_sweep_folder(out: Path) -> None:
+    """A sweep writes into a new or empty folder, or into its own: one whose
+    sweep.json ocp wrote — never into a run's folder or a folder of the
+    user's (where it would replace their sweep.json)."""
+    if not out.exists():
+        return
+    if not out.is_dir():
+        raise OcpError("exists and is not a folder; give a folder for the sweep's runs", source=out)
+    if is_ours(out):
+        raise OcpError("holds a single run (manifest.json); a sweep needs a folder of its own: "
+                       "choose another --out", source=out)
+    if not any(out.iterdir()):
+        return
+    try:
+        record = json.loads((out / "sweep.json").read_text())
+    except (OSError, ValueError):
+        record = None
+    if not (isinstance(record, dict) and {"scenario", "sweep", "runs"} <= set(record)):
+        raise OcpError("holds files that are not an ocp sweep (no sweep.json of ocp's); choose "
+                       "another --out (nothing a user wrote is overwritten)", source=out)
+
+
+def is_finished(folder: Path) -> bool:
+    return (folder / MARKER).is_file()
+
+
+def is_ours(folder: Path) -> bool:
+    return (folder / MANIFEST).is_file()
+
+
+def added_files(target: Path) -> list[str]:
+    """What lies in ocp's run folder ``target`` that the run did not write
+    (its manifest lists its files; a run from before that lists nothing)."""
+    listed = (read_manifest(target) or {}).get("files")
+    if not isinstance(listed, list):
+        return []
+    return sorted(p.name + ("/" if p.is_dir() else "") for p in target.iterdir() if p.name not in listed)
+
+
+def replaceable(target: Path) -> str:
+    """"run", when ocp may replace its own run in ``target``: not when a
+    user has put files of theirs in it, which a replacement would delete."""
+    added = added_files(target)
+    if added:
+        shown = ", ".join(added[:5]) + (f" and {len(added) - 5} more" if len(added) > 5 else "")
+        raise OcpError(f"holds files the run did not write ({shown}); running it again would "
+                       "delete them: move them out, or choose another --out", source=target)
+    return "run"

@@ -72,4 +72,4 @@ def test_a_symbolic_link_as_out_is_one_line(tmp_path, capsys):
 @pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="no /proc")
 def test_a_folder_the_system_refuses_is_one_line(tmp_path, capsys):
     rc, _, stderr = _run(capsys, "run", _single(tmp_path), "--out", "/proc/ocp-x")
-    assert rc == 2 and stderr.count("\n") == 1 and "not writable" in stderr, stderr
+    assert rc == 2 and stderr.count("\n") == 1 and "cannot write in '/proc'" in stderr, stderr

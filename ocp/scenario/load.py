@@ -129,15 +129,33 @@ def _resolve_paths(data: dict, base: Path) -> None:
             if dotted in PATH_KEYS and isinstance(values, list):
                 sweep[dotted] = [v if (dotted == "model" and isinstance(v, str) and is_model_name(v))
                                  else _resolve_path(v, base) for v in values]
+            elif dotted == "motion" and isinstance(values, list):
+                for v in values:          # whole motions: their own path keys
+                    for sub in (k.split(".", 1)[1] for k in PATH_KEYS if k.startswith("motion.")):
+                        parent, key = _get(v, sub) if isinstance(v, dict) else (None, None)
+                        if parent is None or not isinstance(parent[key], str):
+                            continue
+                        if sub == "import.mapping" and not parent[key].lower().endswith((".yaml", ".yml")):
+                            continue
+                        parent[key] = _resolve_path(parent[key], base)
+
+
+def _motion_mapping(motion: str, line) -> _Located:
+    key = "file" if Path(motion).suffix else "builtin"
+    return _Located({key: motion}, {key: line})
 
 
 def _shorthand(data: dict) -> None:
-    """``motion: front-kick`` / ``motion: walk.mot`` → the motion mapping."""
+    """``motion: front-kick`` / ``motion: walk.mot`` → the motion mapping,
+    at the top and among a sweep's values of ``motion``."""
     motion = data.get("motion")
+    lines = data.lines if isinstance(data, _Located) else {}
     if isinstance(motion, str):
-        key = "file" if Path(motion).suffix else "builtin"
-        data["motion"] = _Located({key: motion}, {key: data.lines.get("motion")}
-                                  if isinstance(data, _Located) else {})
+        data["motion"] = _motion_mapping(motion, lines.get("motion"))
+    sweep = data.get("sweep")
+    if isinstance(sweep, dict) and isinstance(sweep.get("motion"), list):
+        line = getattr(sweep, "lines", {}).get("motion")
+        sweep["motion"] = [_motion_mapping(v, line) if isinstance(v, str) else v for v in sweep["motion"]]
 
 
 def _line_map(node, prefix: str = "", out: dict | None = None, label: str = "") -> dict:

@@ -23,6 +23,8 @@ _SAFE = re.compile(r"[^A-Za-z0-9._=+-]+")
 
 
 def _label_value(value, index: int) -> str:
+    if isinstance(value, dict) and len(value) == 1:
+        value = next(iter(value.values()))          # {builtin: walk}, {slope_deg: 30}: its value
     if isinstance(value, (str, int, float, bool)) and not isinstance(value, dict):
         text = str(value).rsplit("/", 1)[-1]
         return _SAFE.sub("_", text)[:40] or str(index + 1)

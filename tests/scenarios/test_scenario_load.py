@@ -188,6 +188,17 @@ sweep:
     assert "sweep.changes.preset (line 3): lists 'limp' twice (values 1 and 3)" in exc.value.line()
 
 
+def test_a_sweep_over_whole_motions_takes_the_short_forms(tmp_path):
+    """``sweep: {motion: [front-kick, walk.mot]}`` as the top-level
+    ``motion:`` takes them (a new user's was refused: "expected a mapping")."""
+    write(tmp_path, "data/walk.mot", "")
+    path = write(tmp_path, "sw.yaml", "sweep:\n  motion: [front-kick, data/walk.mot]\n")
+    points = load_scenario(path).points
+    assert [p.label for p in points] == ["motion=front-kick", "motion=walk.mot"]
+    assert points[0].scenario.motion.builtin == "front-kick"
+    assert points[1].scenario.motion.file == str(tmp_path / "data" / "walk.mot")
+
+
 def test_a_bad_sweep_value_names_the_sweep_entry(tmp_path):
     path = write(tmp_path, "sw.yaml", "motion: walk\nsweep:\n  changes.preset: [limp, lame]\n")
     with pytest.raises(ScenarioError) as exc:

@@ -13,11 +13,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
+from ..study.record import PERFORMED_BALANCE_RMS, PERFORMED_TAU_RMS
+
 HEIGHT_M = 1e-3
 SPEED_M_S = 1e-2
 ANGLE_DEG = 0.1
-TAU_RMS = 0.1           # N·m
-BALANCE_RMS = 0.1
+TAU_RMS = PERFORMED_TAU_RMS           # N·m
+BALANCE_RMS = PERFORMED_BALANCE_RMS
 PENETRATION_M = 0.005
 
 

@@ -134,6 +134,24 @@ def run_metrics(sol: Solution, model, *, effector: str | None = None, phases=())
     return _nulls(metrics)
 
 
+#: A converted motion the body performs: what ocp adds (τ_ext, the support
+#: foot's extra moment s) stays below these RMS values (issue 13's criteria).
+PERFORMED_TAU_RMS = 0.1          # N·m
+PERFORMED_BALANCE_RMS = 0.1
+
+
+def unperformed_note(metrics: dict) -> str | None:
+    """A line for a conversion whose body does not perform the motion it
+    returns — the solver may still call it converged (the feasible-set
+    minimum of an impossible change) — or None."""
+    tau, bal = metrics.get("tau_ext_rms"), metrics.get("balance_residual_rms")
+    if tau is not None and tau < PERFORMED_TAU_RMS and bal is not None and bal < PERFORMED_BALANCE_RMS:
+        return None
+    shown = lambda v: "not computable" if v is None else f"{v:.3g}"     # noqa: E731
+    return (f"the body does not perform this motion: τ_ext RMS {shown(tau)} N·m, balance residual RMS "
+            f"{shown(bal)} (performed: both below {PERFORMED_TAU_RMS:g}); what ocp adds does part of the work")
+
+
 def options_text(options, solver: str, mode: str = "convert") -> str:
     """options.yaml: the resolved options, after comments that say what they
     came to — the goals as solved (``goals:`` overrides ``weights:``), in
@@ -167,9 +185,11 @@ def write_record(out: Path, sol: Solution, problem: ConversionProblem, extra: di
              atomic_write_text(out / "options.yaml", options_text(problem.options, sol.solver, sol.mode))]
     files += write_opensim_files(out, sol, problem.model)
     solved = solved_phases(problem, sol)
+    metrics = run_metrics(sol, problem.model, effector=effector, phases=solved)
+    unperformed = unperformed_note(metrics) if sol.mode != "inverse" else None
+    notes = tuple(notes) + ((unperformed,) if unperformed else ())
     info = problem_info(problem, dict(extra or {}, notes=list(notes)), solved)
     files.append(atomic_write_text(out / "problem.json", json.dumps(info, indent=1, default=list)))
-    metrics = run_metrics(sol, problem.model, effector=effector, phases=solved)
     metrics.update({k: v for k, v in (extra or {}).items() if k.startswith("wall_")})
     files.append(atomic_write_text(out / MARKER, json.dumps(metrics, indent=1)))
     return RunRecord(out, sol, metrics, tuple(Path(f) for f in files), tuple(notes))

@@ -16,6 +16,7 @@ from ..errors import OcpError, ScenarioError
 from ..model.store import load_model
 from ..model.types import Model
 from ..motion.builtin import NAMES
+from ..motion.mapping import load_mapping
 from ..motion.source import MotionSpec, load_capture
 from ..study import jobs as study_jobs
 from ..study.jobs import ConvertJob, InverseJob
@@ -98,6 +99,14 @@ def check(loaded: Loaded, point: Point) -> Model:
         if Path(m.import_.source).suffix.lower() == ".amc" and m.import_.skeleton is None:
             raise _at(loaded, "motion.import", "an .amc source needs its skeleton: add "
                                                "'skeleton: FILE.asf'")
+        if Path(m.import_.source).suffix.lower() in (".mot", ".sto"):
+            raise _at(loaded, "motion.import.source", "is model coordinates, which need no import: "
+                                                      "give it as 'motion: {file: ...}'")
+        if m.import_.mapping is not None:
+            try:
+                load_mapping(m.import_.mapping)
+            except OcpError as exc:
+                raise _at(loaded, "motion.import.mapping", exc) from None
         return model
     key = "motion.builtin" if m.builtin else "motion.file"
     if m.file is not None and not Path(m.file).is_file():

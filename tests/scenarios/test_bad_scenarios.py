@@ -126,6 +126,22 @@ def test_an_amc_import_without_its_skeleton(tmp_path, capsys, command):
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.parametrize("command", ["run", "validate"])
+@pytest.mark.parametrize("source, extra, expect", [
+    ("k.bvh", "    mapping: bandia_bvh\n", "motion.import.mapping (line 5): bandia_bvh: unknown mapping 'bandia_bvh'"),
+    ("k.mot", "", "motion.import.source (line 4): is model coordinates, which need no import"),
+])
+def test_what_run_would_refuse_of_an_import_validate_refuses(tmp_path, capsys, command, source, extra, expect):
+    """An unknown mapping and a .mot to import passed validate and failed run."""
+    (tmp_path / source).write_text("")
+    path = tmp_path / "s.yaml"
+    path.write_text(f"model: default\nmotion:\n  import:\n    source: {source}\n{extra}")
+    argv = [command, path] + (["--out", tmp_path / "out"] if command == "run" else [])
+    rc, stdout, stderr = _run(capsys, *argv)
+    assert rc == 2 and stdout == "" and stderr.count("\n") == 1 and expect in stderr, stderr
+    assert not (tmp_path / "out").exists()
+
+
 def test_a_model_path_that_is_a_motion(tmp_path, capsys):
     _mot(tmp_path / "walk.mot", ["hip_flexion_r"])
     path = tmp_path / "s.yaml"

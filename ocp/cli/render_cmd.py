@@ -47,6 +47,13 @@ def _render(args) -> int:
     from ..render.run import load_run  # start-up
 
     folder = Path(args.run)
+    if folder.name.startswith(".") and folder.name.endswith(".partial"):
+        raise OcpError("is an unfinished run's staging folder (ocp moves it into place when the run "
+                       "ends); render the finished run, or finish it with 'ocp run ... --resume'",
+                       source=folder)
+    if not (folder / "series.json").exists() and (folder / "series" / "series.json").exists() \
+            and not (folder / "solution").exists():
+        folder = folder / "series"            # an `ocp run` series: its repetitions are there
     out = Path(args.out) if args.out else folder / FIGURES
     if args.fps <= 0 or min(args.size) < 16 or args.poses < 1:
         raise OcpError("--fps must be positive, --size at least 16 × 16 pixels, --poses at least 1")

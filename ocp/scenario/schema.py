@@ -14,7 +14,7 @@ from ..body.changes import (AddedMass, AgeChange, BodyChanges, ExternalForceSpec
 from ..body.presets import PRESETS
 from ..config import did_you_mean
 from ..convert.options import ConversionOptions
-from ..physics.fatigue.options import FatigueOptions
+from ..physics.fatigue.options import MAX_REPETITIONS, FatigueOptions
 
 
 @dataclass(frozen=True)
@@ -153,8 +153,8 @@ class Scenario:
             if not fatigue:
                 raise ValueError("repetitions needs changes.fatigue (a series repeats the motion "
                                  "on a fatiguing body)")
-            if self.repetitions < 1:
-                raise ValueError(f"repetitions must be ≥ 1, got {self.repetitions}")
+            if not 1 <= self.repetitions <= MAX_REPETITIONS:
+                raise ValueError(f"repetitions must be between 1 and {MAX_REPETITIONS}, got {self.repetitions:g}")
         if self.report and not fatigue:
             raise ValueError("report needs changes.fatigue and repetitions")
         bad = [r for r in self.report if not 1 <= r <= (self.repetitions or 0)]

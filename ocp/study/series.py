@@ -46,6 +46,7 @@ from ..io import atomic_write_bytes, atomic_write_text, check_output_dir, prepar
 from ..io.solver_log import SOLVER_LOG, SolverEvents, SolverLog
 from ..model.native import dumps_model
 from ..physics.fatigue import FatigueModel, FatigueOptions
+from ..physics.fatigue.options import MAX_REPETITIONS
 from .jobs import SeriesJob
 from .record import write_record
 from .run import convert_problem
@@ -87,8 +88,8 @@ def check_series(job: SeriesJob) -> tuple[int, ...]:
     """The job's own checks (before anything is read or solved); returns the
     repetitions whose run folders are kept."""
     n = job.repetitions
-    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-        raise OcpError(f"repetitions must be an integer ≥ 1, got {n!r}", where="repetitions")
+    if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_REPETITIONS:
+        raise OcpError(f"must be an integer between 1 and {MAX_REPETITIONS}, got {n!r}", where="repetitions")
     if not isinstance(job.fatigue, FatigueOptions):
         raise OcpError(f"fatigue must be FatigueOptions, got {type(job.fatigue).__name__}", where="fatigue")
     try:   # re-check: options may have been built around their own checks

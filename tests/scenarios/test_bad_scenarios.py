@@ -63,6 +63,8 @@ CASES = [
     ("complex-key", "motion: walk\n? [a, b]\n: 1\n", ["line 2", "a key must be a name, got a list"]),
     ("recursive-anchor", "motion: &a [*a]\n", ["alias contains itself"]),
     ("name-too-long", "name: " + "a" * 300 + "\nmotion: walk\n", ["name (line 1)", "at most 200 bytes"]),
+    ("too-many-repetitions", "motion: front-kick\nchanges: {fatigue: {model: giat}}\nrepetitions: 100000\n",
+     ["repetitions (line 3)", "must be between 1 and 10000, got 100000"]),
     ("bad-preset", "motion: walk\nchanges: {preset: macko}\n",
      ["changes.preset (line 2)", "did you mean 'macho'"]),
     ("no-motion", "model: default\n", ["missing required key(s): motion"]),

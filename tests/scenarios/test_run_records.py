@@ -258,7 +258,7 @@ def tired_pendulum(tmp_path):
     return path
 
 
-def test_a_fatigue_series_through_ocp_run(tmp_path, capsys):
+def test_a_fatigue_series_through_ocp_run(tmp_path, capsys, monkeypatch):
     """changes.fatigue + repetitions run as a repetition series (ocp.study.series);
     metrics.json lists every repetition, with the whole metrics of the kept ones."""
     path = tired_pendulum(tmp_path)
@@ -277,6 +277,17 @@ def test_a_fatigue_series_through_ocp_run(tmp_path, capsys):
         assert all(k in r for k in METRICS) and set(r["task"]) == set(TASK)
     assert reps[1]["task"] is None            # not kept: series.json's entry only
     assert 0.0 < reps[2]["min_force_scale"] <= reps[0]["min_force_scale"] <= 1.0
+    # `ocp render` on the run's folder renders its series (a new user was told
+    # "not a saved solution"); its unfinished staging folder is refused.
+    import ocp.render.pipeline as pipeline
+    seen = []
+    monkeypatch.setattr(pipeline, "render_series", lambda folder, out, *a: seen.append((folder, out)) or [])
+    assert main(["render", str(out)]) == 0
+    assert seen == [(out / "series", out / "series" / "figures")]
+    staging = tmp_path / ".out.partial"
+    staging.mkdir()
+    rc, _, stderr = _run(capsys, "render", staging)
+    assert rc == 2 and "unfinished run's staging folder" in stderr
 
 
 def test_a_sweep_on_a_local_dask_cluster_of_two_workers_matches_the_serial_runs(swept, tmp_path, capsys):

@@ -42,9 +42,10 @@ def one_line(exc: OcpError) -> str:
 
 
 @pytest.mark.parametrize("kwargs,expect", [
-    ({"repetitions": 0}, "repetitions: repetitions must be an integer ≥ 1, got 0"),
-    ({"repetitions": -4}, "repetitions must be an integer ≥ 1, got -4"),
-    ({"repetitions": 2.5}, "repetitions must be an integer ≥ 1, got 2.5"),
+    ({"repetitions": 0}, "repetitions: must be an integer between 1 and 10000, got 0"),
+    ({"repetitions": -4}, "repetitions: must be an integer between 1 and 10000, got -4"),
+    ({"repetitions": 2.5}, "repetitions: must be an integer between 1 and 10000, got 2.5"),
+    ({"repetitions": 10 ** 26}, f"repetitions: must be an integer between 1 and 10000, got {10 ** 26}"),
     ({"report": (0, 3)}, "report: report lists repetition 0; expected numbers from 1 to 3"),
     ({"body": BodyChanges(muscles=(MuscleScale("hip_flexer", 0.5),))},
      "body.muscles[0].select: muscle selector 'hip_flexer' matches no muscle"),
@@ -90,7 +91,7 @@ def test_fatigue_options_refuse_bad_values_themselves():
     (["--fatigue-model", "3cc-r", "--threshold", "0.4"],
      "ocp: error: fatigue: threshold is the giat model's; 3cc-r rests at or below rest_activation"),
     (["--report", "1,x"], "--report takes repetition numbers separated by commas"),
-    (["-n", "0"], "repetitions: repetitions must be an integer ≥ 1, got 0"),
+    (["-n", "0"], "repetitions: must be an integer between 1 and 10000, got 0"),
 ])
 def test_cli_bad_input_is_one_line_and_exit_2(tmp_path, capsys, argv, expect):
     out = tmp_path / "series"

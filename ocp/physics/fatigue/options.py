@@ -29,6 +29,8 @@ def fatigue_model(name: str, **settings) -> FatigueModel:
 
 
 DEFAULT_THRESHOLD = 0.5
+#: A series' repetitions at most (50 in the paper; 10 000 take about 1.5 h on 2 cores).
+MAX_REPETITIONS = 10_000
 DEFAULT_REST_ACTIVATION = 0.02
 
 

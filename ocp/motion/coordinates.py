@@ -54,12 +54,12 @@ def model_coordinates(table: CoordinateTable, model: Model, *, t0: float | None 
         if not (np.isfinite(lo) and np.isfinite(hi)):
             raise MotionError(f"time window {lo:g}–{hi:g} s is not finite", source=src)
         if hi <= lo:
-            raise MotionError(f"time window {lo:g}–{hi:g} s is reversed or empty: --t0 must be "
-                              "before --t1", source=src)
+            raise MotionError(f"time window {lo:g}–{hi:g} s is reversed or empty: t0 must be "
+                              "before t1", source=src)
         if lo < table.time[0] - 1e-9 or hi > table.time[-1] + 1e-9:
             inside = hi > table.time[0] and lo < table.time[-1]
             raise MotionError(f"time window {lo:g}–{hi:g} s {'reaches past' if inside else 'is outside'} "
-                              f"the motion ({table.time[0]:g}–{table.time[-1]:g} s); give --t0/--t1 "
+                              f"the motion ({table.time[0]:g}–{table.time[-1]:g} s); give a window (t0, t1) "
                               "within it", source=src)
         table = table.window(lo, hi)
     rotational = [c for c in indep if model.coordinate(c).motion_type == "rotational"]

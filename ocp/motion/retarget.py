@@ -110,7 +110,7 @@ def _window(motion, t0, t1):
     if hi > lo and (lo < time[0] - 0.5 * step or hi > time[-1] + 0.5 * step) \
             and hi > time[0] and lo < time[-1]:
         raise MotionError(f"time window {lo:g}–{hi:g} s reaches past the clip ({time[0]:g}–"
-                          f"{time[-1]:.6g} s); give --t0/--t1 within it", source=motion.source)
+                          f"{time[-1]:.6g} s); give a window (t0, t1) within it", source=motion.source)
     if isinstance(motion, MarkerTable):
         return motion.window(lo, hi)
     # Frame times are k · frame_time, and files print the frame time rounded

@@ -89,10 +89,13 @@ def problem_info(problem: ConversionProblem, extra: dict | None = None, phases=N
     default the problem's own); a footprint the conversion moved keeps the
     captured one beside it."""
     phases = phases if phases is not None else problem.contacts
+    cap = problem.capture
     contacts = []
     for given, c in zip(problem.contacts, phases):
-        entry = {"point": c.point, "start": c.start, "end": c.end, "footprint": list(c.footprint),
-                 "slides": problem.options.contact.slides(c)}
+        # start, end: fractions of the motion's duration; t_start_s, t_end_s: the capture's times
+        entry = {"point": c.point, "start": c.start, "end": c.end,
+                 "t_start_s": cap.t0 + c.start * cap.duration, "t_end_s": cap.t0 + c.end * cap.duration,
+                 "footprint": list(c.footprint), "slides": problem.options.contact.slides(c)}
         if tuple(c.footprint) != tuple(given.footprint):
             entry["footprint_captured"] = list(given.footprint)
         contacts.append(entry)

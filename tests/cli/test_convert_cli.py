@@ -60,6 +60,10 @@ def test_convert_writes_a_result_folder(kick_run):
     assert (metrics["n_coordinates"], metrics["n_muscles"]) == (23, 92)
     problem = json.loads((out / "problem.json").read_text())
     assert problem["motion"] == "front-kick" and problem["contacts"]
+    # each phase in the capture's seconds too (the front kick: 0 … 1.8 s, the left foot throughout)
+    left = [c for c in problem["contacts"] if c["point"].endswith("_l")]
+    assert left and all(c["t_start_s"] == pytest.approx(0.0) and c["t_end_s"] == pytest.approx(1.8)
+                        for c in left), left
 
 
 def test_motion_mot_has_degrees_and_metres(kick_run):

@@ -175,6 +175,10 @@ def load_capture(model: Model, spec: MotionSpec, *, detect: bool = True,
         tracks = contact_point_tracks(model, times, q)
         given = contact_phases_from_file(spec.contacts, model, times, q, tracks)
         phases = phases_from_detected(given, t0, duration)
+        if detect and not phases and not st.airborne and model.contact_points:
+            # As for a capture that never touches the ground (ocp.motion.floor).
+            raise MotionError("gives no contact phase: a motion without ground contact converts only "
+                              "when it is airborne (--airborne, contact.airborne: true)", source=spec.contacts)
         notes.append(f"{len(phases)} contact phases from {spec.contacts}")
         notes.extend(far_footprints(spec.contacts, given, times, tracks))
         files += (str(spec.contacts),)

@@ -342,3 +342,15 @@ def test_external_loads_that_apply_no_force_are_one_line(tmp_path, capsys):
     rc, stdout, stderr = _run(capsys, "inverse", "default", motion, "--external-loads", xml, "--out", out)
     assert rc == 2 and stderr.count("\n") == 1 and str(xml) in stderr and "appliesForce" in stderr
     assert _nothing_written(out)
+
+
+def test_contacts_with_no_phase_need_airborne(tmp_path, capsys):
+    """An empty contact-phase list stalled for a minute; it is refused as a
+    capture that never touches the ground is, unless airborne."""
+    empty = tmp_path / "none.yaml"
+    empty.write_text("[]\n")
+    rc, stdout, stderr = _run(capsys, "convert", "default", "front-kick", "--contacts", empty,
+                              "--out", tmp_path / "out")
+    assert rc == 2 and stdout == "" and stderr.count("\n") == 1, stderr
+    assert str(empty) in stderr and "no contact phase" in stderr and "--airborne" in stderr
+    assert not (tmp_path / "out").exists()

@@ -375,6 +375,11 @@ def retarget(source, model: Model | str | os.PathLike, *, mapping=None, skeleton
     factors: dict = {}
     scaling_note = "not requested"
     measurements = []
+    if kind != "markers" and static is not None:
+        # A skeleton motion is sized by its own bones; a static trial would be ignored.
+        raise MotionError("a static trial sizes the model for marker data (.trc, .c3d); a skeleton "
+                          "motion is sized by its own bone lengths: leave the static trial out",
+                          source=getattr(static, "source", static))
     if scale:
         if kind == "markers" and static is None:
             scaling_note = ("none: marker data are used with the model as sized (give a static "

@@ -114,6 +114,12 @@ CASES = [
          "is a folder; expected a mapping .yaml file"),
     Case("unknown mapping", "motion import {shared}/bandai-namco-NC/dataset-1_walk_normal_001.bvh --model default --mapping nope -o m.mot",
          "unknown mapping 'nope'"),
+    Case("a static trial for a skeleton motion (it was ignored)",
+         "motion import {shared}/bandai-namco-NC/dataset-1_walk_normal_001.bvh --model default "
+         "--static {shared}/opensim-models/gait2392_walk/subject01_static.trc -o m.mot",
+         "a static trial sizes the model for marker data (.trc, .c3d); a skeleton motion is sized by its own"),
+    Case("motion import into /proc", "motion import {shared}/bandai-namco-NC/dataset-1_walk_normal_001.bvh "
+         "--model default -o /proc/m.mot", "cannot write in '/proc'"),
     Case("export onto an existing file", "motion export {in}/arm.mot --model {in}/arm26.osim -o e.csv",
          "already exists; pass --overwrite", setup={"e.csv": "mine"}),
     Case("export to an unknown type", "motion export {in}/arm.mot --model {in}/arm26.osim -o e.txt",

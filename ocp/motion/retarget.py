@@ -99,7 +99,9 @@ def _times(motion) -> np.ndarray:
     return np.asarray(motion.time, float)
 
 
-def _window(motion, t0, t1):
+def window(motion, t0, t1):
+    """``motion`` cut to ``t0``–``t1`` (None: its own ends); one line when the
+    window reaches past the clip."""
     if t0 is None and t1 is None:
         return motion
     time = _times(motion)
@@ -144,7 +146,7 @@ def _lead_in(ik, whole, time: np.ndarray, resolved, R_up, keep, settings):
     before = full < time[0] - 1e-9
     if not before.any():
         return None
-    lead = _window(whole, float(full[0]), float(full[before][-1]))
+    lead = window(whole, float(full[0]), float(full[before][-1]))
     pos = source_points(lead, resolved.source_names) @ R_up.T
     if keep is not None:
         pos = pos[:, keep]
@@ -349,7 +351,7 @@ def retarget(source, model: Model | str | os.PathLike, *, mapping=None, skeleton
     if not isinstance(model, Model):
         model = load_model(model)
     whole = _load_source(source, skeleton)
-    motion = _window(whole, t0, t1)
+    motion = window(whole, t0, t1)
     base = _skeleton_motion(motion)
     label = base.source
     kind = _kind(base)

@@ -17,6 +17,8 @@ from ..model.store import load_model
 from ..model.types import Model
 from ..motion.builtin import NAMES
 from ..motion.mapping import load_mapping
+from ..motion.read import read_motion
+from ..motion.retarget import window
 from ..motion.source import MotionSpec, load_capture
 from ..study import jobs as study_jobs
 from ..study.jobs import ConvertJob, InverseJob
@@ -107,6 +109,11 @@ def check(loaded: Loaded, point: Point) -> Model:
                 load_mapping(m.import_.mapping)
             except OcpError as exc:
                 raise _at(loaded, "motion.import.mapping", exc) from None
+        try:    # the capture readable, and the window on it
+            skeleton = {"skeleton": m.import_.skeleton} if m.import_.skeleton else {}
+            window(read_motion(m.import_.source, **skeleton), m.t0, m.t1)
+        except OcpError as exc:
+            raise _at(loaded, "motion.import.source", exc) from None
         return model
     key = "motion.builtin" if m.builtin else "motion.file"
     if m.file is not None and not Path(m.file).is_file():

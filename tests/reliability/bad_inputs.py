@@ -178,6 +178,7 @@ def make_inputs(folder: Path) -> Path:
     c3d = shared_file("data", "opensim-core", "c3d", "walking2.c3d").read_bytes()
     files["truncated.c3d"] = c3d[: len(c3d) // 2]
     files["random.c3d"] = np.random.default_rng(7).bytes(4096)
+    files["random.bvh"] = np.random.default_rng(8).bytes(4096)
     files["binary.yaml"] = b"\xff\xfe\x00\x01 not text"
     for name, data in files.items():
         path = folder / name

@@ -96,6 +96,8 @@ CASES = [
     Case("TRC zero data rate", "motion info {in}/zero_rate.trc", "DataRate is 0"),
     Case("truncated C3D", "motion info {in}/truncated.c3d", "the file is truncated: its header announces 1249 frames"),
     Case("random bytes as C3D", "motion info {in}/random.c3d", "not a readable C3D file: the key byte is"),
+    Case("random bytes as BVH (its bytes were echoed)", "motion info {in}/random.bvh",
+         "random.bvh: line 1: holds binary data, not the text of a .bvh file"),
     Case("AMC without its skeleton", "motion info {shared}/cmu-soccer-kick/10_01.amc", "needs its skeleton"),
     Case("subject01 markers on a model without markers",
          "motion import {shared}/opensim-models/gait2392_walk/subject01_walk1.trc --model default -o m.mot",

@@ -9,6 +9,7 @@ import pytest
 from ocp.cli.main import main
 from ocp.motion.sto import write_sto
 from ocp.motion.tables.coordinates import CoordinateTable
+from tests.conftest import shared_file
 
 
 def _run(capsys, *argv):
@@ -132,6 +133,7 @@ def test_an_amc_import_without_its_skeleton(tmp_path, capsys, command):
 @pytest.mark.parametrize("source, extra, expect", [
     ("k.bvh", "    mapping: bandia_bvh\n", "motion.import.mapping (line 5): bandia_bvh: unknown mapping 'bandia_bvh'"),
     ("k.mot", "", "motion.import.source (line 4): is model coordinates, which need no import"),
+    ("k.bvh", "  t0: 1\n", "motion.import.source (line 4): "),       # an empty .bvh: read, refused
 ])
 def test_what_run_would_refuse_of_an_import_validate_refuses(tmp_path, capsys, command, source, extra, expect):
     """An unknown mapping and a .mot to import passed validate and failed run."""
@@ -142,6 +144,17 @@ def test_what_run_would_refuse_of_an_import_validate_refuses(tmp_path, capsys, c
     rc, stdout, stderr = _run(capsys, *argv)
     assert rc == 2 and stdout == "" and stderr.count("\n") == 1 and expect in stderr, stderr
     assert not (tmp_path / "out").exists()
+
+
+def test_an_import_window_past_the_clip_is_refused_by_validate(tmp_path, capsys):
+    """validate reads the capture and its window as run does (it said "valid"
+    to 5–50 s of a 6.5 s clip)."""
+    bvh = shared_file("data", "bandai-namco-NC", "dataset-1_walk_normal_001.bvh")
+    path = tmp_path / "s.yaml"
+    path.write_text(f"motion:\n  import: {{source: {bvh}}}\n  t0: 5\n  t1: 50\n")
+    rc, _, stderr = _run(capsys, "validate", path)
+    assert rc == 2 and stderr.count("\n") == 1
+    assert "motion.import.source (line 2)" in stderr and "reaches past the clip (0–6.46666 s)" in stderr
 
 
 def test_a_model_path_that_is_a_motion(tmp_path, capsys):

@@ -32,6 +32,10 @@ def read_lines(path, kind: str) -> list[str]:
         raise MotionError(f"is a directory, not a {kind} file", source=path) from None
     except OSError as exc:
         raise MotionError(f"cannot read: {(exc.strerror or str(exc)).lower()}", source=path) from None
+    head = text[:4096]
+    if "\x00" in head or head.count("\ufffd") > 0.05 * max(len(head), 1):
+        # Its bytes echoed in a parse error would be noise on the terminal.
+        raise MotionError(f"holds binary data, not the text of a {kind} file", source=path, where="line 1")
     return text.splitlines()
 
 

@@ -13,7 +13,7 @@ from ocp.motion.capture_window import (BELT_KEY, CLIP_KEY, PROFILE_KEY, SHIFT_KE
                                        CaptureWindow, off_ground, recorded_window)
 from ocp.motion.bvh import read_bvh
 from ocp.motion.floor import displaced
-from ocp.motion.retarget import _window
+from ocp.motion.retarget import window
 from ocp.motion.tables.skeleton_motion import SkeletonMotion, axis_rotation, euler_matrix
 from ocp.motion.to_source import joint_angles
 from tests.conftest import shared_file
@@ -166,9 +166,9 @@ def test_a_frame_window_takes_frames_whose_printed_times_round_below_it():
     later, at 2.0333 s, with the files' 1e-6 s time tolerance)."""
     motion = read_bvh(shared_file("data", "bandai-namco-NC", "dataset-1_kick_normal_001.bvh"))
     assert isinstance(motion, SkeletonMotion) and motion.frame_time == pytest.approx(0.0333333)
-    cut = _window(motion, 2.0, 2.8)
+    cut = window(motion, 2.0, 2.8)
     assert cut.first_frame == 60 and cut.motion.n_frames == 25           # frames 60 … 84 (2.799997 s)
-    assert _window(motion, 2.01, 2.8).first_frame == 61                  # a real hundredth of a second later
+    assert window(motion, 2.01, 2.8).first_frame == 61                  # a real hundredth of a second later
 
 
 def test_a_built_in_motion_stands_on_a_raised_ground():

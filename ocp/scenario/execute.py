@@ -39,7 +39,7 @@ from ..study.record import MARKER, motion_table
 from ..study.run import run_in
 from . import baseline as bl
 from .cluster import dask_available, run_on_dask
-from .folders import check_sweep_folder, check_writable, is_finished, is_ours, replaceable
+from .folders import check_out, is_finished, is_ours, replaceable, runs_not_in
 from .load import Loaded, Point
 from .progress import Progress, eta_text
 from .to_job import check, model_path, to_job
@@ -350,16 +350,9 @@ def run_scenario(loaded: Loaded, out: Path | None = None, *, resume: bool = Fals
     if resume and force:
         raise OcpError("--resume and --force exclude each other")
     out = Path(out) if out is not None else default_out(loaded, resume=resume)
-    if out.is_symlink():
-        # Runs are committed by renaming folders: a link would be replaced by
-        # a folder, and the run it points to left behind.
-        raise OcpError(f"is a symbolic link (to {os.path.realpath(out)}); give the folder itself as --out",
-                       source=out)
     made = not out.exists()
     sweep = len(loaded.points) > 1 or bool(loaded.sweep)
-    check_writable(out, sweep=sweep)
-    if sweep:
-        check_sweep_folder(out)
+    check_out(out, sweep=sweep)
     plans = []
     for point in loaded.points:
         model = check(loaded, point)
@@ -372,10 +365,7 @@ def run_scenario(loaded: Loaded, out: Path | None = None, *, resume: bool = Fals
                                                           resume=resume, force=force)))
     if sweep:
         labels = [p.label for p in loaded.points]
-        # Runs of values since taken out of the sweep are kept (nothing a run
-        # wrote is deleted) and said to be no part of it.
-        earlier = sorted(p.name for p in out.iterdir() if p.is_dir() and p.name not in labels
-                         and not bl.is_baseline_folder(p.name) and is_ours(p)) if out.is_dir() else []
+        earlier = runs_not_in(out, labels)
         if earlier:
             progress(f"{out}: kept {len(earlier)} run folder(s) of values no longer in the sweep, "
                      f"not among its runs: {', '.join(earlier)}")

@@ -8,20 +8,38 @@ writes only into its own folder (the one whose ``sweep.json`` ocp wrote).
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 from ..errors import OcpError
 from ..io import run_folder
 from ..study.manifest import MANIFEST, read_manifest
 from ..study.record import MARKER
+from .baseline import is_baseline_folder
 
 
-def check_writable(out: Path, *, sweep: bool) -> None:
-    """The folder a run is staged in and renamed into place (``out``'s
-    parent), and a sweep's own folder, must take files (probed, with room)."""
+def check_out(out: Path, *, sweep: bool) -> None:
+    """``out`` may take the run (or the sweep's runs): not a symbolic link
+    (runs are committed by renaming folders: the link would be replaced by a
+    folder, and the run it points to left behind); the folder a run is
+    staged in and renamed into place (``out``'s parent), and a sweep's own
+    folder, take files (probed, with room); a sweep's folder is its own."""
+    if out.is_symlink():
+        raise OcpError(f"is a symbolic link (to {os.path.realpath(out)}); give the folder itself as --out",
+                       source=out)
     run_folder.check_writable(out)
     if sweep:
         run_folder.check_writable(out / "run")
+        check_sweep_folder(out)
+
+
+def runs_not_in(out: Path, labels) -> list[str]:
+    """The run folders in a sweep's folder ``out`` of values no longer in it
+    (kept: nothing a run wrote is deleted); its baseline is not one."""
+    if not out.is_dir():
+        return []
+    return sorted(p.name for p in out.iterdir() if p.is_dir() and p.name not in labels
+                  and not is_baseline_folder(p.name) and is_ours(p))
 
 
 def check_sweep_folder(out: Path) -> None:

@@ -39,11 +39,14 @@ def _labels(key: str, values: list, source, where: str) -> list[str]:
     their place in the list."""
     for i, value in enumerate(values):
         for j in range(i):
-            if values[j] == value:
+            # (true and 1 are equal in Python, not in a scenario)
+            if type(values[j]) is type(value) and values[j] == value:
                 raise ScenarioError(f"lists {value!r} twice (values {j + 1} and {i + 1}): the two "
                                     "runs would be the same run in the same folder", source=source, where=where)
-    short = [_label_value(v, i) for i, v in enumerate(values)]
-    return [f"{t}-{i + 1}" if short.count(t) > 1 else t for i, t in enumerate(short)]
+    labels = [_label_value(v, i) for i, v in enumerate(values)]
+    while len(set(labels)) < len(labels):      # a place appended can meet another value's label
+        labels = [f"{t}-{i + 1}" if labels.count(t) > 1 else t for i, t in enumerate(labels)]
+    return labels
 
 
 def _set(tree: dict, dotted: str, value) -> None:

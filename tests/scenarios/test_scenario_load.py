@@ -181,6 +181,10 @@ sweep:
     assert len(set(labels)) == len(labels) == 6
     assert labels[:2] == [f"file=k.mot-1,description={'x' * 40}-1", f"file=k.mot-1,description={'x' * 40}-2"]
     assert labels[4].startswith("file=k2.mot,")
+    # a place appended that meets another value's own label
+    path = write(tmp_path, "meet.yaml", "motion: walk\nsweep:\n  description: [k-2, a/k, b/k]\n")
+    labels = [p.label for p in load_scenario(path).points]
+    assert labels == ["description=k-2-1", "description=k-2-2", "description=k-3"], labels
     path = write(tmp_path, "twice.yaml", "motion: walk\nsweep:\n  changes.preset: [limp, slope, limp]\n")
     with pytest.raises(ScenarioError) as exc:
         load_scenario(path)

@@ -132,6 +132,9 @@ def load_yaml(path: str | Path) -> Any:
         data = yaml.load(text, Loader=_LineLoader)
     except ScenarioError as exc:
         raise ScenarioError(exc.what, source=path, where=exc.where) from None
+    except RecursionError:
+        raise ScenarioError("nested deeper than a scenario can be (hundreds of levels); expected a "
+                            "tree of mappings, lists and values", source=path) from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else None
@@ -139,7 +142,12 @@ def load_yaml(path: str | Path) -> Any:
         if "\\t" in problem or "\t" in problem:
             problem = "a tab character; YAML indents with spaces only"
         raise ScenarioError(f"malformed YAML: {problem}", source=path, where=where) from None
-    if _cyclic(data):
+    try:
+        cyclic = _cyclic(data)
+    except RecursionError:
+        raise ScenarioError("nested deeper than a scenario can be (hundreds of levels); expected a "
+                            "tree of mappings, lists and values", source=path) from None
+    if cyclic:
         raise ScenarioError("a YAML alias contains itself (an anchor used inside its own value, "
                             "'&a [*a]'): expected a tree of mappings, lists and values", source=path)
     return {} if data is None else data

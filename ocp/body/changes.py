@@ -95,7 +95,7 @@ class MuscleScale:
 
     def __post_init__(self):
         _set(self, "select", _selectors(self.select))
-        _set(self, "scale", _positive(self.scale, "scale"))
+        _set(self, "scale", _at_most(_positive(self.scale, "scale"), MAX_SIZE_FACTOR, "scale", "×"))
         if self.quantity not in ("max_force", "pcsa"):
             raise ValueError(f"quantity must be 'max_force' or 'pcsa', got {self.quantity!r}")
 
@@ -112,7 +112,7 @@ class MuscleVolume:
 
     def __post_init__(self):
         _set(self, "select", _selectors(self.select))
-        _set(self, "factor", _positive(self.factor, "factor"))
+        _set(self, "factor", _at_most(_positive(self.factor, "factor"), MAX_SIZE_FACTOR, "factor", "×"))
 
 
 # ---------------------------------------------------------------- size
@@ -147,6 +147,12 @@ class SizeChange:
     def __post_init__(self):
         _set(self, "uniform", _at_most(_positive(self.uniform, "uniform"), MAX_SIZE_FACTOR, "uniform", "×"))
         _set(self, "segments", tuple(self.segments))
+        for i, sg in enumerate(self.segments):        # the segment's factors on top of the uniform one
+            for axis in ("length", "width"):
+                f = self.uniform * getattr(sg, axis)
+                if not 1 / MAX_SIZE_FACTOR <= f <= MAX_SIZE_FACTOR:
+                    raise ValueError(f"segments[{i}].{axis} × uniform must lie within "
+                                     f"{1 / MAX_SIZE_FACTOR:g}–{MAX_SIZE_FACTOR:g} ×, got {f:g}")
         names = [s.body for s in self.segments]
         dupes = sorted({n for n in names if names.count(n) > 1})
         if dupes:
@@ -318,6 +324,10 @@ class BodyChanges:
     def __post_init__(self):
         for name in ("muscles", "volume", "masses", "springs", "forces"):
             _set(self, name, tuple(getattr(self, name)))
+        # the bounds hold for the whole change too, not only for each entry
+        total = sum(m.mass for m in self.masses if isinstance(m, AddedMass))
+        if total > MAX_ADDED_MASS_KG:
+            raise ValueError(f"masses must add at most {MAX_ADDED_MASS_KG:g} kg in all, got {total:g}")
 
     @property
     def empty(self) -> bool:

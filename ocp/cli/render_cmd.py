@@ -2,6 +2,7 @@
 self-contained HTML report (see :mod:`ocp.render.pipeline`)."""
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 from ..errors import OcpError
@@ -47,7 +48,7 @@ def _render(args) -> int:
     from ..render.run import load_run  # start-up
 
     folder = Path(args.run)
-    if folder.name.startswith(".") and folder.name.endswith(".partial"):
+    if any(part.startswith(".") and part.endswith(".partial") for part in Path(os.path.realpath(folder)).parts):
         raise OcpError("is an unfinished run's staging folder (ocp moves it into place when the run "
                        "ends); render the finished run, or finish it with 'ocp run ... --resume'",
                        source=folder)

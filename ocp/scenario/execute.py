@@ -39,7 +39,7 @@ from ..study.record import MARKER, motion_table
 from ..study.run import run_in
 from . import baseline as bl
 from .cluster import dask_available, run_on_dask
-from .folders import check_out, is_finished, is_ours, replaceable, runs_not_in
+from .folders import check_out, is_finished, is_ours, replaceable, run_files, runs_not_in
 from .load import Loaded, Point
 from .progress import Progress, eta_text
 from .to_job import check, model_path, to_job
@@ -271,6 +271,9 @@ def _one(loaded: Loaded, point: Point, model, target: Path, hashes: dict, progre
             record = run_in(job, staging, events=events)
             if not record.converged:
                 status = "not converged"
+            # as `ocp convert` says them (a built-in motion's first note is its description)
+            for note in record.notes[1 if s.motion.builtin else 0:]:
+                progress(f"[{point.title}] note: {note}")
     except SolveError:
         status = "not converged"
         if not (is_finished(staging) or (staging / "series" / "series.json").is_file()):
@@ -292,7 +295,7 @@ def _one(loaded: Loaded, point: Point, model, target: Path, hashes: dict, progre
             stages[name] = float(sol_stats[key])
     stages["total_s"] = time.perf_counter() - t0
     manifest.update(finished=now(), status=status, solver_log=solver_logs(staging),
-                    files=sorted({p.name for p in staging.iterdir()} | {"log.txt", MANIFEST}))
+                    files=sorted(set(run_files(staging)) | {"log.txt", MANIFEST}))
     atomic_write_text(staging / MANIFEST, json.dumps(manifest, indent=1))
     progress(f"[{point.title}] {status}: converged={metrics.get('converged')} "
              f"{metrics.get('iterations')} iterations, tau_ext RMS {_num(metrics.get('tau_ext_rms'))} N·m, "

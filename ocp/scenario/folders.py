@@ -72,13 +72,26 @@ def is_ours(folder: Path) -> bool:
     return (folder / MANIFEST).is_file()
 
 
+def run_files(folder: Path) -> list[str]:
+    """Every file and folder under ``folder``, relative to it (a folder with
+    a trailing '/'), not following symbolic links: what a manifest lists."""
+    out = []
+    for root, dirs, files in os.walk(folder):
+        rel = Path(root).relative_to(folder)
+        out += [f"{(rel / d).as_posix()}/" for d in dirs] + [(rel / f).as_posix() for f in files]
+    return sorted(out)
+
+
 def added_files(target: Path) -> list[str]:
     """What lies in ocp's run folder ``target`` that the run did not write
-    (its manifest lists its files; a run from before that lists nothing)."""
+    (its manifest lists its files; a run from before that lists nothing).
+    A folder the run did not write is shown whole, not file by file."""
     listed = (read_manifest(target) or {}).get("files")
     if not isinstance(listed, list):
         return []
-    return sorted(p.name + ("/" if p.is_dir() else "") for p in target.iterdir() if p.name not in listed)
+    listed = set(listed)
+    extra = [f for f in run_files(target) if f not in listed and f.rstrip("/") not in listed]
+    return [f for f in extra if not any(f != d and f.startswith(d) for d in extra if d.endswith("/"))]
 
 
 def replaceable(target: Path) -> str:

@@ -87,6 +87,7 @@ class Changes:
         if self.preset is not None and self.preset not in PRESETS:
             raise ValueError(f"preset must be one of {', '.join(PRESETS)}, got {self.preset!r}"
                              + did_you_mean(self.preset, PRESETS))
+        self.body()         # the whole change's own bounds (ocp.body.changes: "masses must add ...")
 
     def body(self) -> BodyChanges:
         """The body changes: the preset's, with every key given replacing its own."""

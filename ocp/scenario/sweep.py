@@ -11,6 +11,7 @@ label is the run's folder under the scenario's result folder.
 from __future__ import annotations
 
 import copy
+import hashlib
 import itertools
 import re
 
@@ -47,6 +48,19 @@ def _labels(key: str, values: list, source, where: str) -> list[str]:
     while len(set(labels)) < len(labels):      # a place appended can meet another value's label
         labels = [f"{t}-{i + 1}" if labels.count(t) > 1 else t for i, t in enumerate(labels)]
     return labels
+
+
+#: A run's label is a folder name (255 bytes; its staging folder ".LABEL.partial" needs nine more).
+LABEL_BYTES = 160
+
+
+def _fit(label: str) -> str:
+    """``label``, or, past :data:`LABEL_BYTES`, its start and a digest of the
+    whole (so that distinct labels stay distinct)."""
+    if len(label.encode()) <= LABEL_BYTES:
+        return label
+    head = label.encode()[:LABEL_BYTES - 13].decode(errors="ignore")
+    return f"{head}-{hashlib.sha256(label.encode()).hexdigest()[:12]}"
 
 
 def _set(tree: dict, dotted: str, value) -> None:
@@ -96,4 +110,4 @@ def expand_sweep(data: dict, lines: dict, source):
             if line is not None:
                 point_lines[key] = f"{line}, sweep.{key}[{i}]"
             parts.append(f"{key.rsplit('.', 1)[-1]}={labels[key][i]}")
-        yield ",".join(parts), tree, point_lines
+        yield _fit(",".join(parts)), tree, point_lines

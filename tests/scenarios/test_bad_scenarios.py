@@ -61,6 +61,13 @@ CASES = [
      ["changes.size.uniform (line 3)", "at most 10 ×"]),
     ("huge-spring", "motion: walk\nchanges:\n  springs:\n    - {body: toes_r, stiffness: 1e300}\n",
      ["changes.springs[0].stiffness (line 4)", "at most 1e+07 N/m"]),
+    ("masses-in-all", "motion: walk\nchanges:\n  masses:\n    - {body: torso, mass: 600}\n"
+                      "    - {body: pelvis, mass: 600}\n", ["changes.masses (line 3)", "at most 1000 kg in all, got 1200"]),
+    ("size-in-all", "motion: walk\nchanges:\n  size: {uniform: 10, segments: [{body: tibia_r, length: 10}]}\n",
+     ["changes.size (line 3)", "segments[0].length × uniform must lie within 0.1–10 ×, got 100"]),
+    ("huge-muscle-scale", "motion: walk\nchanges:\n  muscles: [{select: leg, scale: 1e9}]\n",
+     ["changes.muscles[0].scale (line 3)", "at most 10 ×"]),
+    ("deep-nesting", "description: " + "[" * 3000 + "]" * 3000 + "\n", ["nested deeper than a scenario can be"]),
     ("complex-key", "motion: walk\n? [a, b]\n: 1\n", ["line 2", "a key must be a name, got a list"]),
     ("recursive-anchor", "motion: &a [*a]\n", ["alias contains itself"]),
     ("name-too-long", "name: " + "a" * 300 + "\nmotion: walk\n", ["name (line 1)", "at most 200 bytes"]),

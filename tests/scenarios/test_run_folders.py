@@ -52,6 +52,13 @@ def test_a_run_with_the_users_files_in_it_is_not_replaced(tmp_path, capsys):
         assert (out / "MY_NOTES.txt").read_text() == "keep me" and (out / "my_plots").is_dir()
     (out / "MY_NOTES.txt").unlink()
     (out / "my_plots").rmdir()
+    (out / "metrics.json").write_text(json.dumps({"converged": True}))     # finished again
+    (out / "solution" / "notes.txt").write_text("mine too")           # inside the run's own folder
+    rc, _, stderr = _run(capsys, "run", path, "--out", out, "--force")
+    assert rc == 2 and "holds files the run did not write (solution/notes.txt)" in stderr, stderr
+    assert (out / "solution" / "notes.txt").read_text() == "mine too"
+    (out / "solution" / "notes.txt").unlink()
+    (out / "metrics.json").unlink()
     rc, stdout, stderr = _run(capsys, "run", path, "--out", out, "--resume", "--quiet")
     assert rc == 0 and json.loads(stdout)["status"] == "finished", stderr
 

@@ -181,6 +181,14 @@ sweep:
     assert len(set(labels)) == len(labels) == 6
     assert labels[:2] == [f"file=k.mot-1,description={'x' * 40}-1", f"file=k.mot-1,description={'x' * 40}-2"]
     assert labels[4].startswith("file=k2.mot,")
+    # many long values: a folder name still (a new user's nine keys made one past 255 bytes)
+    keys = "".join(f"  description{k}: [{'q' * 60}1, {'q' * 60}2]\n" for k in range(1)) + \
+        "".join(f"  options.solver.tolerance: [1.0e-6, 2.0e-6]\n" for _ in range(1)) + \
+        "  outputs.effector: [" + ", ".join(f"{'e' * 45}{k}" for k in range(2)) + "]\n" + \
+        "  motion.t1: [1.5, 1.6]\n  changes.preset: [skinny, macho]\n"
+    path = write(tmp_path, "long.yaml", "motion: front-kick\nsweep:\n" + keys.replace("description0", "description"))
+    labels = [p.label for p in load_scenario(path).points]
+    assert len(set(labels)) == len(labels) == 32 and max(len(x.encode()) for x in labels) <= 160
     # a place appended that meets another value's own label
     path = write(tmp_path, "meet.yaml", "motion: walk\nsweep:\n  description: [k-2, a/k, b/k]\n")
     labels = [p.label for p in load_scenario(path).points]

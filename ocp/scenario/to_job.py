@@ -113,16 +113,21 @@ def check(loaded: Loaded, point: Point) -> Model:
             skeleton = {"skeleton": m.import_.skeleton} if m.import_.skeleton else {}
             window(read_motion(m.import_.source, **skeleton), m.t0, m.t1)
         except OcpError as exc:
-            raise _at(loaded, "motion.import.source", exc) from None
+            in_skeleton = m.import_.skeleton is not None and exc.source is not None and \
+                Path(exc.source) == Path(m.import_.skeleton)
+            raise _at(loaded, "motion.import.skeleton" if in_skeleton else "motion.import.source", exc) from None
         return model
     key = "motion.builtin" if m.builtin else "motion.file"
     if m.file is not None and not Path(m.file).is_file():
         raise _at(loaded, key, f"no such motion file: {m.file}")
     try:
-        load_capture(model, motion_spec(s), detect=False)
+        cap = load_capture(model, motion_spec(s), detect=False)
     except OcpError as exc:
         in_contacts = m.contacts is not None and exc.source is not None and Path(exc.source) == Path(m.contacts)
         raise _at(loaded, "motion.contacts" if in_contacts else key, exc) from None
+    if m.contacts is not None and not cap.phases and s.mode == "convert" and not s.options.contact.airborne:
+        raise _at(loaded, "motion.contacts", f"{m.contacts} gives no contact phase: a motion without ground "
+                                             "contact converts only when it is airborne (contact.airborne: true)")
     return model
 
 

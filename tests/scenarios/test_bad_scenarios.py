@@ -164,6 +164,27 @@ def test_an_import_window_past_the_clip_is_refused_by_validate(tmp_path, capsys)
     assert "motion.import.source (line 2)" in stderr and "reaches past the clip (0–6.46666 s)" in stderr
 
 
+@pytest.mark.parametrize("command", ["run", "validate"])
+def test_an_empty_contacts_file_is_refused_by_validate_as_by_run(tmp_path, capsys, command):
+    (tmp_path / "c0.yaml").write_text("[]\n")
+    path = tmp_path / "s.yaml"
+    path.write_text("motion: {builtin: front-kick, contacts: c0.yaml}\n")
+    argv = [command, path] + (["--out", tmp_path / "out"] if command == "run" else [])
+    rc, stdout, stderr = _run(capsys, *argv)
+    assert rc == 2 and stdout == "" and stderr.count("\n") == 1, stderr
+    assert "motion.contacts (line 1)" in stderr and "gives no contact phase" in stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_skeleton_that_is_not_one_is_named_at_its_key(tmp_path, capsys):
+    (tmp_path / "k.amc").write_text(":FULLY-SPECIFIED\n:DEGREES\n1\nroot 0 0 0 0 0 0\n")
+    (tmp_path / "s.asf").write_text(":FULLY-SPECIFIED\n:DEGREES\n1\nroot 0 0 0 0 0 0\n")
+    path = tmp_path / "s.yaml"
+    path.write_text("motion:\n  import: {source: k.amc, skeleton: s.asf}\n")
+    rc, _, stderr = _run(capsys, "validate", path)
+    assert rc == 2 and stderr.count("\n") == 1 and "motion.import.skeleton (line 2)" in stderr, stderr
+
+
 def test_a_model_path_that_is_a_motion(tmp_path, capsys):
     _mot(tmp_path / "walk.mot", ["hip_flexion_r"])
     path = tmp_path / "s.yaml"

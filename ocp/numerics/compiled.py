@@ -7,7 +7,7 @@ constraint Jacobian of one point of the default model 3 × faster at -O0
 library is written once per distinct function, under a key that also holds
 the compiler's identity, its flags and CasADi's version:
 
-* :func:`compile_function` keys a function by its generated C code;
+* :func:`compile_function` keys a function by its serialized content;
 * :func:`compile_derived` keys a function by what determines it (a derivative
   block: the function it is derived from, serialized, and how), so a later
   run loads the library without building the block at all — building the
@@ -97,48 +97,36 @@ def key_of(content: bytes, cc_version: str) -> str:
 
 def compile_function(fn: ca.Function) -> Compiled:
     """``fn`` as a compiled CasADi Function with the same inputs and outputs,
-    from the cache or compiled into it, keyed by its C code.  A compiler that
-    fails is an error naming the function and the compiler's first line of
-    complaint."""
-    def key(folder: Path, cc_version: str) -> tuple[Path, Path | None]:
-        src = _source(fn, Path(tempfile.mkdtemp(prefix=".ocp-cc-", dir=folder)))
-        return folder / f"{fn.name()}-{key_of(src.read_bytes(), cc_version)[:24]}.so", src
-    return _cached(fn.name(), key, lambda: fn)
+    from the cache or compiled into it, keyed by its serialized content."""
+    return compile_derived(fn.name(), fn.serialize().encode(), lambda: fn)
 
 
 def compile_derived(name: str, determined_by: bytes, build: Callable[[], ca.Function]) -> Compiled:
     """The function ``build()`` makes (named ``name``), compiled, from the
     cache under a key of ``determined_by`` — everything its content depends
-    on — or built, compiled and stored there; a hit never calls ``build``."""
-    def key(folder: Path, cc_version: str) -> tuple[Path, Path | None]:
-        return folder / f"{name}-d{key_of(determined_by, cc_version)[:24]}.so", None
-    return _cached(name, key, build)
-
-
-def _cached(name: str, key, build) -> Compiled:
+    on — or built, compiled and stored there; a hit never calls ``build``.
+    A compiler that fails is an error naming the function and the
+    compiler's first line of complaint."""
     cc, version = compiler()
     folder = cache_dir()
     try:
         folder.mkdir(parents=True, exist_ok=True)
-        return _compile_into(name, key, build, folder, cc, version)
+        lib = folder / f"{name}-{key_of(determined_by, version)[:24]}.so"
+        return _compile_into(name, lib, build, cc)
     except OSError as exc:
         raise OcpError(f"cannot write the compiled-function cache ({exc.strerror or exc}); set "
                        "OCP_CACHE_DIR to a writable folder, or solver.compiled: false", source=folder) from None
 
 
-def _compile_into(name: str, key, build, folder: Path, cc: str, version: str) -> Compiled:
-    lib, src = key(folder, version)
-    tmp = src.parent if src is not None else None
+def _compile_into(name: str, lib: Path, build, cc: str) -> Compiled:
     seconds = 0.0
-    try:
-        if not lib.exists():
-            fn = build()
-            if fn.name() != name:
-                raise ValueError(f"built {fn.name()!r} for the cache entry {name!r}")
-            if src is None:
-                tmp = Path(tempfile.mkdtemp(prefix=".ocp-cc-", dir=folder))
-                src = _source(fn, tmp)
-            part = tmp / lib.name
+    if not lib.exists():
+        fn = build()
+        if fn.name() != name:
+            raise ValueError(f"built {fn.name()!r} for the cache entry {name!r}")
+        with tempfile.TemporaryDirectory(prefix=".ocp-cc-", dir=lib.parent) as tmp:
+            src = _source(fn, Path(tmp))
+            part = Path(tmp) / lib.name
             t0 = time.perf_counter()
             try:
                 done = subprocess.run([cc, *FLAGS, str(src), "-o", str(part), "-lm"], capture_output=True,
@@ -151,13 +139,10 @@ def _compile_into(name: str, key, build, folder: Path, cc: str, version: str) ->
                 raise OcpError(f"could not compile {name}: {first}", source=cc)
             seconds = time.perf_counter() - t0
             os.replace(part, lib)
-    finally:
-        if tmp is not None:
-            shutil.rmtree(tmp, ignore_errors=True)
     try:
         return Compiled(ca.external(name, str(lib)), lib, seconds)
     except RuntimeError:
         if seconds:
             raise OcpError(f"the compiled {name} does not load", source=lib) from None
         lib.unlink(missing_ok=True)      # a damaged entry: compile it again
-        return _compile_into(name, key, build, folder, cc, version)
+        return _compile_into(name, lib, build, cc)

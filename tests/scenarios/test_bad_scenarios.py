@@ -122,18 +122,25 @@ def test_bad_scenarios_are_one_line_exit_2_and_write_nothing(tmp_path, capsys, c
     assert not out.exists()
 
 
+def _refused(tmp_path, capsys, command, path) -> str:
+    """``ocp run`` (into tmp_path/out) or ``ocp validate`` on ``path``: exit 2,
+    one line on stderr, nothing on stdout, no result folder; the line."""
+    out = tmp_path / "out"
+    rc, stdout, stderr = _run(capsys, command, path, *(["--out", out] if command == "run" else []))
+    assert rc == 2 and stdout == "" and stderr.count("\n") == 1, stderr
+    assert not out.exists()
+    return stderr
+
+
 @pytest.mark.parametrize("command", ["run", "validate"])
 def test_an_amc_import_without_its_skeleton(tmp_path, capsys, command):
     """Refused by validate as by run, at the scenario's key (not a CLI flag)."""
     (tmp_path / "k.amc").write_text(":FULLY-SPECIFIED\n:DEGREES\n1\nroot 0 0 0 0 0 0\n")
     path = tmp_path / "s.yaml"
     path.write_text("model: default\nmotion:\n  import:\n    source: k.amc\n")
-    argv = [command, path] + (["--out", tmp_path / "out"] if command == "run" else [])
-    rc, stdout, stderr = _run(capsys, *argv)
-    assert rc == 2 and stdout == "" and stderr.count("\n") == 1
+    stderr = _refused(tmp_path, capsys, command, path)
     assert stderr == (f"ocp: error: {path}: motion.import (line 3): an .amc source needs its "
                       "skeleton: add 'skeleton: FILE.asf'\n"), stderr
-    assert not (tmp_path / "out").exists()
 
 
 @pytest.mark.parametrize("command", ["run", "validate"])
@@ -147,10 +154,8 @@ def test_what_run_would_refuse_of_an_import_validate_refuses(tmp_path, capsys, c
     (tmp_path / source).write_text("")
     path = tmp_path / "s.yaml"
     path.write_text(f"model: default\nmotion:\n  import:\n    source: {source}\n{extra}")
-    argv = [command, path] + (["--out", tmp_path / "out"] if command == "run" else [])
-    rc, stdout, stderr = _run(capsys, *argv)
-    assert rc == 2 and stdout == "" and stderr.count("\n") == 1 and expect in stderr, stderr
-    assert not (tmp_path / "out").exists()
+    stderr = _refused(tmp_path, capsys, command, path)
+    assert expect in stderr, stderr
 
 
 def test_an_import_window_past_the_clip_is_refused_by_validate(tmp_path, capsys):
@@ -169,11 +174,8 @@ def test_an_empty_contacts_file_is_refused_by_validate_as_by_run(tmp_path, capsy
     (tmp_path / "c0.yaml").write_text("[]\n")
     path = tmp_path / "s.yaml"
     path.write_text("motion: {builtin: front-kick, contacts: c0.yaml}\n")
-    argv = [command, path] + (["--out", tmp_path / "out"] if command == "run" else [])
-    rc, stdout, stderr = _run(capsys, *argv)
-    assert rc == 2 and stdout == "" and stderr.count("\n") == 1, stderr
+    stderr = _refused(tmp_path, capsys, command, path)
     assert "motion.contacts (line 1)" in stderr and "gives no contact phase" in stderr
-    assert not (tmp_path / "out").exists()
 
 
 def test_a_skeleton_that_is_not_one_is_named_at_its_key(tmp_path, capsys):
